@@ -100,6 +100,10 @@ def dep_libs(suffix: str) -> list[str]:
     return [f'-l{dep}__{suffix}' for dep in DEPENDENCIES]
 
 
+def own(suffix: str) -> str:
+    return f'-l{PACKAGE}__{suffix}'
+
+
 def compile_all(prefix: pathlib.Path, out: pathlib.Path, gen: dict, stage: pathlib.Path) -> None:
     lib = stage / 'lib'
     lib.mkdir(parents=True, exist_ok=True)
@@ -119,7 +123,6 @@ def compile_all(prefix: pathlib.Path, out: pathlib.Path, gen: dict, stage: pathl
 
     generator_c = f'lib{PACKAGE}__rosidl_generator_c.so'
     build(generator_c, sources(gen['c'], ('.c',)), [*dep_libs('rosidl_generator_c'), *runtime])
-    own = lambda suffix: f'-l{PACKAGE}__{suffix}'  # noqa: E731
     build(f'lib{PACKAGE}__rosidl_typesupport_introspection_c.so',
           sources(gen['introspection_c'], ('.c',)),
           [own('rosidl_generator_c'), *dep_libs('rosidl_typesupport_introspection_c'),
@@ -139,7 +142,8 @@ def compile_all(prefix: pathlib.Path, out: pathlib.Path, gen: dict, stage: pathl
     py_inc.append(f'-I{numpy.get_include()}')
     py_out = out / 'py' / PACKAGE
     support_c = [s for s in sources(gen['py'], ('.c',)) if '.ep.' not in s]
-    run(['gcc', *common, *py_inc, *support_c, '-o', str(lib / f'lib{PACKAGE}__rosidl_generator_py.so'),
+    generator_py = lib / f'lib{PACKAGE}__rosidl_generator_py.so'
+    run(['gcc', *common, *py_inc, *support_c, '-o', str(generator_py),
          own('rosidl_generator_c'), own('rosidl_typesupport_c'),
          *dep_libs('rosidl_generator_py'), *dep_libs('rosidl_generator_c'),
          *dep_libs('rosidl_typesupport_c'), *runtime, '-lrosidl_typesupport_c'])
@@ -170,7 +174,8 @@ def install(prefix: pathlib.Path, out: pathlib.Path, gen: dict, stage: pathlib.P
         sub = json_file.parent.name
         shutil.copy2(json_file, share / sub / json_file.name)
     shutil.copy2(HERE / 'package.xml', share / 'package.xml')
-    for kind, content in (('packages', ''), ('rosidl_interfaces', '\n'.join(sorted(entries)) + '\n')):
+    listing = '\n'.join(sorted(entries)) + '\n'
+    for kind, content in (('packages', ''), ('rosidl_interfaces', listing)):
         (index / kind).mkdir(parents=True, exist_ok=True)
         (index / kind / PACKAGE).write_text(content)
     for so in (stage / 'lib').glob('*.so'):

@@ -83,7 +83,8 @@ class Calibration:
     def apply(self, raw: RawSample) -> CalibratedSample:
         codes = np.asarray(raw.strain_codes, dtype=float)
         bridge_voltage_v = codes * self.bridge.adc_step_v
-        strain = self.strain_gain * self.bridge.strain_from_voltage(bridge_voltage_v) - self.strain_offset
+        strain = (self.strain_gain * self.bridge.strain_from_voltage(bridge_voltage_v)
+                  - self.strain_offset)
         return CalibratedSample(raw=raw, opening_m=self.opening_m(raw.potentiometer_counts),
                                 bridge_voltage_v=bridge_voltage_v, strain=strain)
 
@@ -112,6 +113,7 @@ class RateEstimator:
             dt = stamp_s - self._last[0]
             if dt > 0.0:
                 raw_rate = (opening_m - self._last[1]) / dt
-                self.rate_m_per_s += dt / (self.time_constant_s + dt) * (raw_rate - self.rate_m_per_s)
+                gain = dt / (self.time_constant_s + dt)
+                self.rate_m_per_s += gain * (raw_rate - self.rate_m_per_s)
         self._last = (stamp_s, opening_m)
         return self.rate_m_per_s

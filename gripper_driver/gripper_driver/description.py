@@ -1,4 +1,4 @@
-"""The one description of the gripper: constants from config/gripper.yaml and what follows from them.
+"""The one description of the gripper: constants of config/gripper.yaml and what follows.
 
 ROS-free. Every package reads the gripper's constants through this module, so that a constant
 or a derived figure (c1, c2, the reflected mass, ...) is written in exactly one place.
@@ -14,8 +14,9 @@ from __future__ import annotations
 import math
 import os
 import pathlib
+from collections.abc import Mapping
 from dataclasses import dataclass, fields
-from typing import Any, Mapping
+from typing import Any
 
 import yaml
 
@@ -180,7 +181,7 @@ class GripperDescription:
 
     @classmethod
     def from_values(cls, values: Mapping[str, Any]) -> GripperDescription:
-        """Build from a flat mapping of ROS names to values (missing names take the YAML default)."""
+        """Build from a flat mapping of ROS names to values (missing: the YAML default)."""
         specs = load_specs()
         merged = {name: spec.default for name, spec in specs.items()}
         merged.update(values)

@@ -1,4 +1,4 @@
-"""Finger beam mechanics: strains of the eight gauges from the contact, and the closed-form inverses.
+"""Finger beam mechanics: the eight gauge strains from the contact, and closed-form inverses.
 
 ROS-free. This module is the project's one implementation of the equations of SPEC §6 (report
 §4.1): the simulator computes its gauge strains with :func:`gripper_strains`, the estimator
@@ -109,7 +109,8 @@ def holding_force_n(sections: BeamSections, strain_lower, strain_upper):
     The tangential terms of the two front gauges are equal and cancel, so this holds for any
     F_x, F_y and contact location.
     """
-    return sections.bending_n_m * (np.asarray(strain_upper) - np.asarray(strain_lower)) / sections.d12_m
+    difference = np.asarray(strain_upper) - np.asarray(strain_lower)
+    return sections.bending_n_m * difference / sections.d12_m
 
 
 def finger_holding_forces_n(sections: BeamSections, strain) -> np.ndarray:

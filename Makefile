@@ -1,0 +1,51 @@
+# One command sets everything up (make setup), one runs the tests (make test), one the demo (make demo).
+# Every target is idempotent: a second `make setup` with nothing changed takes seconds.
+
+SHELL := /bin/bash
+PYTHON ?= python3.11
+VENV := .venv
+VPY := $(VENV)/bin/python
+PY_PACKAGES := gripper_driver gripper_estimation gripper_sim gripper_control
+MSG_SOURCES := $(wildcard gripper_msgs_py/msg/*.msg gripper_msgs_py/srv/*.srv \
+	gripper_msgs_py/action/*.action) gripper_msgs_py/package.xml gripper_msgs_py/venv_build.py
+PACKAGE_SOURCES := $(shell find $(PY_PACKAGES) config -type f \( -name "*.py" -o -name "*.cfg" \
+	-o -name "*.xml" -o -name "*.yaml" -o -name "*.npz" -o -path "*/shims/*" \) -not -path "*/build/*")
+TEST_TIMEOUT_S ?= 300
+
+# The project's own commands need no `source` step.
+export AMENT_PREFIX_PATH := $(abspath $(VENV))
+
+.PHONY: setup test lint unit demo figures bench clean
+
+setup: $(VENV)/.stamp-packages
+
+$(VENV)/.stamp-venv:
+	$(PYTHON) -m venv $(VENV)
+	$(VPY) -m pip install -q --upgrade pip
+	touch $@
+
+$(VENV)/.stamp-deps: requirements.txt $(VENV)/.stamp-venv
+	$(VPY) -m pip install -q -r requirements.txt
+	$(VPY) -c "import sysconfig, pathlib; pathlib.Path(sysconfig.get_paths()['purelib'], 'gripper_env.pth').write_text(pathlib.Path('config/gripper_env.pth').read_text())"
+	touch $@
+
+$(VENV)/.stamp-msgs: $(MSG_SOURCES) $(VENV)/.stamp-deps
+	$(VPY) gripper_msgs_py/venv_build.py --prefix $(VENV)
+	touch $@
+
+$(VENV)/.stamp-packages: $(PACKAGE_SOURCES) $(VENV)/.stamp-msgs
+	GRIPPER_VENV_INSTALL=1 $(VPY) -m pip install -q --no-deps --no-build-isolation \
+		--force-reinstall $(foreach p,$(PY_PACKAGES),./$(p))
+	touch $@
+
+lint: setup
+	$(VENV)/bin/ruff check .
+
+test: setup lint
+	$(VPY) -m pytest tests -q --timeout=$(TEST_TIMEOUT_S)
+
+unit: setup
+	$(VPY) -m pytest tests -q --timeout=$(TEST_TIMEOUT_S) -m "not system"
+
+clean:
+	rm -rf build $(VENV)

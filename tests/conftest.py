@@ -1,0 +1,63 @@
+"""Session-wide test setup: an isolated DDS domain, the ROS client, and process fixtures.
+
+Every test session claims its own ROS_DOMAIN_ID and keeps discovery on localhost. Processes
+started through the ``launch`` fixture are stopped after the test (SIGINT, then SIGKILL) and
+their logs are attached to the report of a failing test.
+"""
+from __future__ import annotations
+
+import pathlib
+import sys
+
+import pytest
+
+from support.domain import isolate_session
+from support.processes import ManagedProcess, executable
+
+DOMAIN_ID = isolate_session()
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line('markers', 'system: starts the suite\'s executables as processes')
+
+
+def pytest_report_header(config: pytest.Config) -> str:
+    return f'ROS_DOMAIN_ID={DOMAIN_ID}, discovery LOCALHOST'
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call):
+    outcome = yield
+    report = outcome.get_result()
+    if report.failed:
+        for process in getattr(item, 'gripper_processes', []):
+            report.sections.append((f'log of {process.name} ({process.argv[0]})', process.log()))
+
+
+@pytest.fixture(scope='session')
+def ros():
+    """The tests' rclpy node, spun in a background thread for the whole session."""
+    from support.ros_client import RosClient
+    client = RosClient()
+    yield client
+    client.close()
+
+
+@pytest.fixture
+def launch(request: pytest.FixtureRequest, tmp_path: pathlib.Path):
+    """Start an installed executable: ``launch('driver', '--ros-args', ...)`` -> ManagedProcess."""
+    processes: list[ManagedProcess] = []
+    request.node.gripper_processes = processes
+
+    def start(name: str, *args: str, label: str | None = None,
+              env: dict[str, str] | None = None, script: bool = False) -> ManagedProcess:
+        """``script=True``: ``name`` is a Python file run with the venv's interpreter."""
+        label = label or f'{pathlib.Path(name).stem}-{len(processes)}'
+        argv = [sys.executable, name, *args] if script else [executable(name), *args]
+        process = ManagedProcess(label, argv, env=env, log_dir=tmp_path)
+        processes.append(process)
+        return process
+
+    yield start
+    for process in reversed(processes):
+        process.stop()

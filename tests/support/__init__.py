@@ -1,0 +1,1 @@
+"""Test support: real processes, an isolated DDS domain and bounded waits."""

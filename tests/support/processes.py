@@ -1,0 +1,87 @@
+"""Start the suite's executables as real subprocesses and stop them cleanly.
+
+A :class:`ManagedProcess` writes its output to a log file, can be stopped with SIGINT then
+SIGKILL after a timeout, and its log is attached to a failing test by the conftest hook.
+"""
+from __future__ import annotations
+
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+VENV_BIN = pathlib.Path(sys.executable).parent
+
+
+def executable(name: str) -> str:
+    """Path of a console script of the venv the tests run in."""
+    path = VENV_BIN / name
+    if not path.exists():
+        raise FileNotFoundError(f'{name} is not installed in {VENV_BIN}: run make setup')
+    return str(path)
+
+
+class ManagedProcess:
+    """One subprocess with its log; ``stop()`` sends SIGINT, then SIGKILL after a timeout."""
+
+    def __init__(self, name: str, argv: list[str], env: dict[str, str] | None = None,
+                 log_dir: pathlib.Path | None = None) -> None:
+        self.name = name
+        self.argv = argv
+        log_dir = log_dir or pathlib.Path(tempfile.mkdtemp(prefix='gripper-test-'))
+        self.log_path = log_dir / f'{name}.log'
+        self._log = open(self.log_path, 'wb')
+        self.process = subprocess.Popen(
+            argv, stdout=self._log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+            env={**os.environ, **(env or {})}, start_new_session=True)
+
+    @property
+    def pid(self) -> int:
+        return self.process.pid
+
+    def alive(self) -> bool:
+        return self.process.poll() is None
+
+    def log(self) -> str:
+        self._log.flush()
+        return self.log_path.read_text(errors='replace')
+
+    def send(self, sig: int) -> None:
+        if self.alive():
+            self.process.send_signal(sig)
+
+    def wait(self, timeout_s: float) -> int | None:
+        try:
+            return self.process.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            return None
+
+    def stop(self, timeout_s: float = 10.0) -> int:
+        """SIGINT, wait, then SIGKILL the whole process group; return the exit code."""
+        if self.alive():
+            self.process.send_signal(signal.SIGINT)
+            if self.wait(timeout_s) is None:
+                os.killpg(self.process.pid, signal.SIGKILL)
+                self.process.wait(timeout=timeout_s)
+        self._log.close()
+        return self.process.returncode
+
+    def kill(self) -> None:
+        if self.alive():
+            os.killpg(self.process.pid, signal.SIGKILL)
+            self.process.wait(timeout=10.0)
+
+
+def wait_until(predicate, timeout_s: float, what: str, period_s: float = 0.05):
+    """Poll ``predicate`` until it returns a truthy value; fail with ``what`` after the timeout."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        value = predicate()
+        if value:
+            return value
+        if time.monotonic() > deadline:
+            raise TimeoutError(f'timed out after {timeout_s:.1f} s waiting for {what}')
+        time.sleep(period_s)
