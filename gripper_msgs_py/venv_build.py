@@ -38,16 +38,16 @@ DEPENDENCIES = (
 STAMP_NAME = 'gripper_msgs.build-stamp'
 
 
-def interface_files() -> list[pathlib.Path]:
+def interface_files(source: pathlib.Path) -> list[pathlib.Path]:
     files: list[pathlib.Path] = []
     for sub in INTERFACE_DIRS:
-        files.extend(sorted((HERE / sub).glob(f'*.{sub}')))
+        files.extend(sorted((source / sub).glob(f'*.{sub}')))
     return files
 
 
-def source_digest(files: list[pathlib.Path]) -> str:
+def source_digest(source: pathlib.Path, files: list[pathlib.Path]) -> str:
     digest = hashlib.sha256()
-    for path in [*files, HERE / 'package.xml', pathlib.Path(__file__).resolve()]:
+    for path in [*files, source / 'package.xml', pathlib.Path(__file__).resolve()]:
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()
@@ -60,7 +60,8 @@ def run(cmd: list[str]) -> None:
         raise SystemExit(f'venv_build: compiling {PACKAGE} failed (command above)')
 
 
-def generate(prefix: pathlib.Path, out: pathlib.Path, files: list[pathlib.Path]) -> dict:
+def generate(prefix: pathlib.Path, out: pathlib.Path, source: pathlib.Path,
+             files: list[pathlib.Path]) -> dict:
     """Run the rosidl generators; return the lists of generated files per generator."""
     from rosidl_cli.command.translate.api import translate
     from rosidl_generator_c.cli import GenerateC
@@ -71,7 +72,7 @@ def generate(prefix: pathlib.Path, out: pathlib.Path, files: list[pathlib.Path])
 
     share = prefix / 'share'
     include_paths = [str(share / dep) for dep in DEPENDENCIES]
-    relative = [f'{HERE}:{f.relative_to(HERE)}' for f in files]
+    relative = [f'{source}:{f.relative_to(source)}' for f in files]
     idl_files = translate(
         package_name=PACKAGE, interface_files=relative, include_paths=include_paths,
         output_format='idl', output_path=out / 'idl')
@@ -157,7 +158,7 @@ def compile_all(prefix: pathlib.Path, out: pathlib.Path, gen: dict, stage: pathl
 
 
 def install(prefix: pathlib.Path, out: pathlib.Path, gen: dict, stage: pathlib.Path,
-            files: list[pathlib.Path]) -> None:
+            source: pathlib.Path, files: list[pathlib.Path]) -> None:
     share = prefix / 'share' / PACKAGE
     index = prefix / 'share' / 'ament_index' / 'resource_index'
     entries: list[str] = []
@@ -173,7 +174,7 @@ def install(prefix: pathlib.Path, out: pathlib.Path, gen: dict, stage: pathlib.P
     for json_file in (out / 'c' / PACKAGE).rglob('*.json'):
         sub = json_file.parent.name
         shutil.copy2(json_file, share / sub / json_file.name)
-    shutil.copy2(HERE / 'package.xml', share / 'package.xml')
+    shutil.copy2(source / 'package.xml', share / 'package.xml')
     listing = '\n'.join(sorted(entries)) + '\n'
     for kind, content in (('packages', ''), ('rosidl_interfaces', listing)):
         (index / kind).mkdir(parents=True, exist_ok=True)
@@ -195,12 +196,18 @@ def main(argv: list[str] | None = None) -> int:
                         default=pathlib.Path(os.environ.get('VIRTUAL_ENV', sys.prefix)))
     parser.add_argument('--build-dir', type=pathlib.Path, default=HERE.parent / 'build' / PACKAGE)
     parser.add_argument('--force', action='store_true', help='rebuild even if nothing changed')
+    parser.add_argument('--source-dir', type=pathlib.Path, default=HERE,
+                        help='folder with msg/, srv/, action/ and package.xml (default: here)')
+    parser.add_argument('--generate-only', action='store_true',
+                        help='run the generators and stop: no compiling, nothing installed')
     args = parser.parse_args(argv)
     prefix = args.prefix.resolve()
-    files = interface_files()
-    digest = source_digest(files)
+    source = args.source_dir.resolve()
+    files = interface_files(source)
+    digest = source_digest(source, files)
     stamp = prefix / 'share' / PACKAGE / STAMP_NAME
-    if not args.force and stamp.exists() and stamp.read_text() == digest:
+    if not (args.force or args.generate_only) and stamp.exists() and \
+            stamp.read_text() == digest:
         print(f'{PACKAGE}: up to date')
         return 0
     out = args.build_dir.resolve()
@@ -208,16 +215,19 @@ def main(argv: list[str] | None = None) -> int:
         shutil.rmtree(out)
     out.mkdir(parents=True)
     try:
-        gen = generate(prefix, out, files)
+        gen = generate(prefix, out, source, files)
     except Exception as error:  # the generators raise plain exceptions on malformed input
         sys.stderr.write(f'{PACKAGE}: interface generation failed: {error}\n')
         return 1
+    if args.generate_only:
+        print(f'{PACKAGE}: generated {len(files)} interfaces in {out}')
+        return 0
     stage = out / 'stage'
     compile_all(prefix, out, gen, stage)
-    install(prefix, out, gen, stage, files)
+    install(prefix, out, gen, stage, source, files)
     stamp.write_text(digest)
     (prefix / 'share' / PACKAGE / 'interfaces.json').write_text(
-        json.dumps([str(f.relative_to(HERE)) for f in files], indent=1))
+        json.dumps([str(f.relative_to(source)) for f in files], indent=1))
     print(f'{PACKAGE}: generated and installed {len(files)} interfaces into {prefix}')
     return 0
 

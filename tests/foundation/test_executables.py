@@ -1,0 +1,42 @@
+"""Each executable starts, declares its parameters from the description, and exits on SIGINT."""
+from __future__ import annotations
+
+import signal
+
+import pytest
+
+pytestmark = pytest.mark.system
+
+NODES = [('driver', '/gripper_driver'), ('controller', '/gripper_controller'),
+         ('estimator', '/contact_estimator')]
+
+
+@pytest.mark.parametrize('executable,node', NODES)
+def test_node_declares_description_and_exits_cleanly(ros, launch, executable, node):
+    process = launch(executable)
+    ros.wait_for_node(node, process=process)
+    from rcl_interfaces.srv import DescribeParameters
+    reply = ros.call(DescribeParameters, f'{node}/describe_parameters',
+                     DescribeParameters.Request(names=['motor.max_voltage_v',
+                                                       'beam.youngs_modulus_pa']))
+    voltage, modulus = reply.descriptors
+    assert voltage.floating_point_range[0].to_value == pytest.approx(24.0)
+    assert voltage.read_only and 'U' in voltage.description
+    assert modulus.floating_point_range[0].from_value > 0.0
+    process.send(signal.SIGINT)
+    assert process.wait(15.0) == 0
+
+
+@pytest.mark.parametrize('executable', ['driver', 'controller', 'estimator'])
+def test_bad_parameter_is_refused_at_start_up_naming_the_bound(launch, executable):
+    process = launch(executable, '--ros-args', '-p', 'motor.max_voltage_v:=30.0')
+    assert process.wait(20.0) == 2
+    log = process.log()
+    assert 'motor.max_voltage_v' in log and '24.0' in log
+
+
+def test_virtual_device_exits_cleanly(launch):
+    process = launch('virtual_device')
+    assert process.wait(1.0) is None, process.log()
+    process.send(signal.SIGINT)
+    assert process.wait(15.0) == 0
