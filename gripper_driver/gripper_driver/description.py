@@ -29,13 +29,15 @@ class ParameterSpec:
     """One declared parameter: its ROS name, default, inclusive range and description."""
 
     name: str
-    default: float | int | str | bool
+    default: float | int | str | bool | list[float]
     description: str
     min: float | None = None
     max: float | None = None
 
     def check(self, value: Any) -> str | None:
         """Return why ``value`` is not acceptable for this parameter, or None if it is."""
+        if isinstance(self.default, list):
+            return self._check_list(value)
         if isinstance(self.default, bool):
             return None if isinstance(value, bool) else f'{self.name} must be true or false'
         if isinstance(self.default, str):
@@ -50,6 +52,20 @@ class ParameterSpec:
             return f'{self.name}={value} is below its minimum {self.min}'
         if self.max is not None and value > self.max:
             return f'{self.name}={value} is above its maximum {self.max}'
+        return None
+
+
+    def _check_list(self, value: Any) -> str | None:
+        size = len(self.default)
+        if not isinstance(value, (list, tuple)) or len(value) != size:
+            return f'{self.name} needs {size} values, got {value!r}'
+        for item in value:
+            if isinstance(item, bool) or not isinstance(item, (int, float)) or \
+                    not math.isfinite(item):
+                return f'{self.name} must hold {size} finite numbers, got {list(value)!r}'
+            if (self.min is not None and item < self.min) or \
+                    (self.max is not None and item > self.max):
+                return f'{self.name} value {item} is outside {self.min} to {self.max}'
         return None
 
 

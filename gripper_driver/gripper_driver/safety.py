@@ -1,0 +1,118 @@
+"""The safety between the armature command and the motor. ROS-free.
+
+:class:`CommandGuard` is the only way a voltage reaches a backend. It
+
+- refuses NaN and infinite commands (counted, never applied);
+- clamps to +/- ``max_voltage_v`` (at most 24 V, report §2: |e_a| <= U);
+- limits the slew rate, so the applied voltage is continuous (report §3.3: the control ramps
+  through zero rather than jumping from +U to -U);
+- zeroes the voltage at once when no command has arrived for ``command_timeout_s``;
+- does not drive further into an end stop;
+- outputs zero while a fault is active, and until a new command arrives after it clears.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+ABSOLUTE_MAX_VOLTAGE_V = 24.0
+
+
+@dataclass(frozen=True)
+class GuardConfig:
+    max_voltage_v: float = 24.0
+    slew_rate_v_per_s: float = 2000.0
+    command_timeout_s: float = 0.2
+    min_opening_m: float = 0.0038
+    max_opening_m: float = 0.07444
+    end_stop_margin_m: float = 2.0e-4
+
+    def __post_init__(self) -> None:
+        if not (0.0 <= self.max_voltage_v <= ABSOLUTE_MAX_VOLTAGE_V):
+            raise ValueError(f'max_voltage_v={self.max_voltage_v} must be within 0 to '
+                             f'{ABSOLUTE_MAX_VOLTAGE_V} V')
+        if not (self.slew_rate_v_per_s > 0.0 and self.command_timeout_s > 0.0):
+            raise ValueError('slew_rate_v_per_s and command_timeout_s must be positive')
+
+
+@dataclass
+class GuardCounters:
+    accepted: int = 0
+    refused_non_finite: int = 0
+    clamped: int = 0
+    timeouts: int = 0
+    end_stop_blocks: int = 0
+
+
+class CommandGuard:
+    """Turns the latest accepted command into the voltage applied this cycle."""
+
+    def __init__(self, config: GuardConfig) -> None:
+        self.config = config
+        self.counters = GuardCounters()
+        self._target_v = 0.0
+        self._applied_v = 0.0
+        self._last_command_s: float | None = None
+        self._last_update_s: float | None = None
+        self.timed_out = True
+        self.reason = 'no command yet'
+
+    @property
+    def applied_voltage_v(self) -> float:
+        return self._applied_v
+
+    def command(self, voltage_v: float, now_s: float) -> str | None:
+        """Record a commanded voltage; return why it was refused, or None if accepted."""
+        if not isinstance(voltage_v, (int, float)) or not math.isfinite(voltage_v):
+            self.counters.refused_non_finite += 1
+            return f'refused non-finite armature voltage {voltage_v!r}'
+        limit = self.config.max_voltage_v
+        if abs(voltage_v) > limit:
+            self.counters.clamped += 1
+            voltage_v = math.copysign(limit, voltage_v)
+        self.counters.accepted += 1
+        self._target_v = float(voltage_v)
+        self._last_command_s = now_s
+        self.timed_out = False
+        return None
+
+    def zero(self) -> None:
+        """Forget the command and apply zero now (fault, deactivation, shutdown)."""
+        self._target_v = 0.0
+        self._applied_v = 0.0
+        self._last_command_s = None
+        self.timed_out = True
+
+    def update(self, now_s: float, opening_m: float | None, fault: bool) -> float:
+        """The voltage to apply now, given the measured opening and the fault state."""
+        dt = 0.0 if self._last_update_s is None else max(0.0, now_s - self._last_update_s)
+        self._last_update_s = now_s
+        if fault:
+            self.zero()
+            self.reason = 'fault'
+            return 0.0
+        if self._last_command_s is None or now_s - self._last_command_s > \
+                self.config.command_timeout_s:
+            if not self.timed_out:
+                self.counters.timeouts += 1
+            self.zero()
+            self.reason = f'no command for more than {self.config.command_timeout_s} s'
+            return 0.0
+        target = self._target_v
+        if opening_m is not None and self._into_end_stop(target, opening_m):
+            self.counters.end_stop_blocks += 1
+            target = 0.0
+            self._applied_v = 0.0
+            self.reason = 'at an end stop'
+            return 0.0
+        step = self.config.slew_rate_v_per_s * dt
+        self._applied_v += min(max(target - self._applied_v, -step), step)
+        limit = self.config.max_voltage_v
+        self._applied_v = min(max(self._applied_v, -limit), limit)
+        self.reason = 'ok'
+        return self._applied_v
+
+    def _into_end_stop(self, voltage_v: float, opening_m: float) -> bool:
+        margin = self.config.end_stop_margin_m
+        return (voltage_v > 0.0 and opening_m >= self.config.max_opening_m - margin) or \
+            (voltage_v < 0.0 and opening_m <= self.config.min_opening_m + margin)

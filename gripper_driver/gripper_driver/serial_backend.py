@@ -1,0 +1,129 @@
+"""Backend ``serial``: the gripper's controller board (or ``virtual_device``) over a serial port.
+
+A reader thread decodes SAMPLE frames (gripper_driver.protocol) into a queue; ``apply_voltage``
+writes a COMMAND frame. When the port fails (unplugged, pty closed) the thread closes it and
+reopens it every ``serial.reconnect_s`` until it is back; the link state says which.
+"""
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+
+import serial
+
+from gripper_driver.backend import Backend, BackendError, LinkState
+from gripper_driver.calibration import RawSample
+from gripper_driver.description import ParameterSpec
+from gripper_driver.protocol import DeviceSample, FrameParser, encode_command
+
+
+class SerialBackend(Backend):
+    PARAMETERS = [
+        ParameterSpec('serial.port', '/dev/ttyUSB0', 'serial device of the gripper board'),
+        ParameterSpec('serial.baud', 921600, 'baud rate (53 bytes per sample: 1 kHz needs '
+                      '>= 530400)', 9600, 4000000),
+        ParameterSpec('serial.reconnect_s', 0.5, 'seconds between attempts to reopen a lost '
+                      'port', 0.05, 10.0),
+    ]
+
+    def __init__(self, description, rate_hz, parameters) -> None:
+        super().__init__(description, rate_hz, parameters)
+        self._port_name = parameters['serial.port']
+        self._baud = parameters['serial.baud']
+        self._reconnect_s = parameters['serial.reconnect_s']
+        self._port: serial.Serial | None = None
+        self._lock = threading.Lock()
+        self._samples: deque[RawSample] = deque(maxlen=1000)
+        self._parser = FrameParser()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._detail = 'not opened'
+        self._sequence = 0
+        self._reconnects = 0
+
+    def open(self) -> None:
+        try:
+            self._connect()
+        except serial.SerialException as error:
+            raise BackendError(f'cannot open serial port {self._port_name}: {error}') from error
+        self._stop.clear()
+        self._thread = threading.Thread(target=self._read_loop, name='serial-reader',
+                                        daemon=True)
+        self._thread.start()
+
+    def _connect(self) -> None:
+        port = serial.Serial(self._port_name, self._baud, timeout=0.02, write_timeout=0.05)
+        port.reset_input_buffer()
+        with self._lock:
+            self._port = port
+            self._parser = FrameParser(counters=self._parser.counters)
+            self._detail = f'connected to {self._port_name}'
+
+    def _disconnect(self, why: str) -> None:
+        with self._lock:
+            port, self._port = self._port, None
+            self._detail = f'{self._port_name}: {why}'
+        if port is not None:
+            try:
+                port.close()
+            except (OSError, serial.SerialException):
+                pass
+
+    def _read_loop(self) -> None:
+        while not self._stop.is_set():
+            port = self._port
+            if port is None:
+                if self._stop.wait(self._reconnect_s):
+                    return
+                try:
+                    self._connect()
+                    self._reconnects += 1
+                except (OSError, serial.SerialException) as error:
+                    self._detail = f'{self._port_name}: reconnecting ({error})'
+                continue
+            try:
+                data = port.read(max(1, port.in_waiting or 1))
+            except (OSError, serial.SerialException, TypeError) as error:
+                self._disconnect(f'read failed ({error})')
+                continue
+            if not data:
+                continue
+            stamp_s = time.time()
+            frames = self._parser.feed(data)
+            with self._lock:
+                for frame in frames:
+                    if isinstance(frame, DeviceSample):
+                        self._samples.append(frame.to_raw(stamp_s))
+
+    def close(self) -> None:
+        if self._port is not None:
+            self.apply_voltage(0.0)
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+        self._disconnect('closed')
+
+    def poll(self, now_s: float) -> list[RawSample]:
+        with self._lock:
+            samples = list(self._samples)
+            self._samples.clear()
+        return samples
+
+    def apply_voltage(self, voltage_v: float) -> None:
+        port = self._port
+        if port is None:
+            return
+        self._sequence += 1
+        try:
+            port.write(encode_command(self._sequence, voltage_v))
+        except (OSError, serial.SerialException, serial.SerialTimeoutException) as error:
+            self._disconnect(f'write failed ({error})')
+
+    def link_state(self) -> LinkState:
+        counters = self._parser.counters
+        return LinkState(
+            connected=self._port is not None, detail=self._detail,
+            counters={'frames': counters.frames, 'garbage_bytes': counters.garbage_bytes,
+                      'bad_checksum': counters.bad_checksum, 'bad_length': counters.bad_length,
+                      'unknown_type': counters.unknown_type, 'reconnects': self._reconnects})

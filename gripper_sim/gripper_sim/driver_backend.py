@@ -1,0 +1,82 @@
+"""Backend ``sim`` of gripper_driver: the simulator in-process, stepped in real time.
+
+Registered through the ``gripper_driver.backends`` entry point, so the driver never imports
+the simulator. Each ``poll(now)`` advances the simulator to ``now`` with the voltage last
+applied held (zero-order hold, as a D/A converter holds it) and takes one sample.
+"""
+from __future__ import annotations
+
+from gripper_driver.backend import Backend, BackendError, LinkState, TruthSnapshot
+from gripper_driver.calibration import RawSample
+from gripper_driver.description import ParameterSpec
+from gripper_sim.scenario import list_scenarios, load_scenario
+from gripper_sim.simulator import Simulator
+
+# Longest gap simulated in one poll: after a longer stall of the process, the simulator jumps
+# (with the voltage held) rather than spending the next cycle catching up.
+MAX_CATCH_UP_S = 0.5
+
+
+class SimBackend(Backend):
+    HAS_GROUND_TRUTH = True
+    PARAMETERS = [
+        ParameterSpec('sim.scenario', 'centred', 'simulated object: a scenario name of '
+                      'gripper_sim (centred, off_centre, one_finger, tilted, edge_contact, none) '
+                      'or a YAML file'),
+        ParameterSpec('sim.seed', 0, 'random seed of the sensor noise', 0, 2 ** 31 - 1),
+        ParameterSpec('sim.ideal', False, 'ideal plant: no friction, no backlash'),
+        ParameterSpec('sim.initial_opening_m', -1.0, 'opening at start, m (negative: the '
+                      'scenario\'s)', -1.0, 0.2),
+    ]
+
+    def __init__(self, description, rate_hz, parameters) -> None:
+        super().__init__(description, rate_hz, parameters)
+        self.simulator: Simulator | None = None
+        self._voltage_v = 0.0
+        self._last_poll_s: float | None = None
+
+    def open(self) -> None:
+        name = self.parameters['sim.scenario']
+        try:
+            scenario = load_scenario(name)
+        except (OSError, ValueError, KeyError) as error:
+            raise BackendError(f'sim.scenario {name!r}: {error}; built-in scenarios: '
+                               f'{list_scenarios()}') from error
+        self.simulator = Simulator(self.description, scenario, seed=self.parameters['sim.seed'],
+                                   ideal=self.parameters['sim.ideal'])
+        initial = self.parameters['sim.initial_opening_m']
+        if initial >= 0.0:
+            self.simulator.reset(initial)
+        self._last_poll_s = None
+
+    def close(self) -> None:
+        self._voltage_v = 0.0
+
+    def poll(self, now_s: float) -> list[RawSample]:
+        simulator = self.simulator
+        if simulator is None:
+            return []
+        if self._last_poll_s is not None:
+            elapsed = min(max(0.0, now_s - self._last_poll_s), MAX_CATCH_UP_S)
+            simulator.advance(self._voltage_v, elapsed)
+        self._last_poll_s = now_s
+        return [simulator.sample(now_s)]
+
+    def apply_voltage(self, voltage_v: float) -> None:
+        self._voltage_v = voltage_v
+
+    def link_state(self) -> LinkState:
+        return LinkState(connected=self.simulator is not None,
+                         detail='in-process simulator' if self.simulator else 'not opened')
+
+    def ground_truth(self) -> TruthSnapshot | None:
+        if self.simulator is None:
+            return None
+        truth = self.simulator.truth
+        return TruthSnapshot(
+            opening_m=truth.opening_m, opening_rate_m_per_s=truth.velocity_m_per_s,
+            current_a=truth.current_a, voltage_v=truth.voltage_v,
+            in_contact=tuple(bool(c) for c in truth.in_contact),
+            force_n=tuple(tuple(map(float, f)) for f in truth.force_n),
+            location_m=tuple(tuple(map(float, loc)) for loc in truth.location_m),
+            strain=tuple(map(float, truth.strain)), scenario=self.simulator.scenario.name)
