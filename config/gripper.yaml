@@ -21,7 +21,7 @@ transmission:
 
 stroke:
   min_opening_m: {value: 0.0038, min: 0.0, max: 0.2, description: "closed end stop; eq. 5.47 at 0 counts"}
-  max_opening_m: {value: 0.07444, min: 0.0, max: 0.2, description: "open end stop; eq. 5.47 at 1023 counts"}
+  max_opening_m: {value: 0.074387, min: 0.0, max: 0.2, description: "open end stop; eq. 5.47 at 1023 counts (7.44 cm)"}
 
 beam:
   width_m: {value: 0.0125, min: 1.0e-4, max: 0.1, description: "a, finger beam width (Table 3)"}

@@ -10,8 +10,6 @@ The CRC covers type, length and payload. Frame types:
   potentiometer counts u16, eight strain A/D codes i32 (gauges 1-8), applied armature
   voltage f32 (V), status flags u8 (bit 0: the device saw a command timeout).
 - COMMAND (0x02, host -> device), 8 bytes: sequence u32, armature voltage f32 (V).
-- INJECT (0x10, host -> device, virtual device only): a UTF-8 fault-injection command,
-  e.g. ``gauge_open 3`` (see gripper_sim.faults).
 
 :class:`FrameParser` takes bytes in any chunking, resynchronises after garbage, and counts
 what it dropped (garbage bytes, bad checksums, unknown types, wrong lengths).
@@ -27,7 +25,7 @@ import numpy as np
 from gripper_driver.calibration import STRAIN_CHANNELS, RawSample
 
 SYNC = b'\xa5\x5a'
-SAMPLE, COMMAND, INJECT = 0x01, 0x02, 0x10
+SAMPLE, COMMAND = 0x01, 0x02
 _SAMPLE = struct.Struct('<IQH8ifB')
 _COMMAND = struct.Struct('<If')
 _HEADER = struct.Struct('<BB')
@@ -78,13 +76,6 @@ class Command:
     voltage_v: float
 
 
-@dataclass(frozen=True)
-class Injection:
-    """A decoded INJECT frame."""
-
-    text: str
-
-
 def encode_sample(sample: RawSample, device_time_us: int, command_timeout: bool = False) -> bytes:
     codes = [int(c) for c in np.asarray(sample.strain_codes).reshape(-1)]
     if len(codes) != STRAIN_CHANNELS:
@@ -97,10 +88,6 @@ def encode_sample(sample: RawSample, device_time_us: int, command_timeout: bool 
 
 def encode_command(sequence: int, voltage_v: float) -> bytes:
     return encode_frame(COMMAND, _COMMAND.pack(sequence & 0xFFFFFFFF, voltage_v))
-
-
-def encode_injection(text: str) -> bytes:
-    return encode_frame(INJECT, text.encode('utf-8'))
 
 
 @dataclass
@@ -126,9 +113,9 @@ class FrameParser:
     counters: ParserCounters = field(default_factory=ParserCounters)
     _buffer: bytearray = field(default_factory=bytearray)
 
-    def feed(self, data: bytes) -> list[DeviceSample | Command | Injection]:
+    def feed(self, data: bytes) -> list[DeviceSample | Command]:
         self._buffer.extend(data)
-        frames: list[DeviceSample | Command | Injection] = []
+        frames: list[DeviceSample | Command] = []
         buffer = self._buffer
         while True:
             start = buffer.find(SYNC)
@@ -175,11 +162,5 @@ class FrameParser:
         if frame_type == COMMAND:
             sequence, voltage = _COMMAND.unpack(payload)
             return Command(sequence, voltage)
-        if frame_type == INJECT:
-            try:
-                return Injection(payload.decode('utf-8'))
-            except UnicodeDecodeError:
-                self.counters.bad_value += 1
-                return None
         self.counters.unknown_type += 1
         return None

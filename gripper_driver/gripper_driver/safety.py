@@ -20,11 +20,13 @@ ABSOLUTE_MAX_VOLTAGE_V = 24.0
 
 @dataclass(frozen=True)
 class GuardConfig:
+    """Limits of the guard; the stroke comes from the gripper description."""
+
+    min_opening_m: float
+    max_opening_m: float
     max_voltage_v: float = 24.0
-    slew_rate_v_per_s: float = 2000.0
+    slew_rate_v_per_s: float = 2400.0
     command_timeout_s: float = 0.2
-    min_opening_m: float = 0.0038
-    max_opening_m: float = 0.07444
     end_stop_margin_m: float = 2.0e-4
 
     def __post_init__(self) -> None:

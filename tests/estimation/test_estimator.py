@@ -1,0 +1,152 @@
+import math
+
+import numpy as np
+import pytest
+
+from gripper_estimation.beam import gripper_strains
+from gripper_estimation.estimator import ContactEstimator, ContactEstimatorConfig, ValidityConfig
+from gripper_estimation.grasp import GraspClass
+from gripper_estimation.neural import DEFAULT_MODEL_FILE
+
+SIGMA = 0.2e-6
+
+
+def strains(
+    sections, force=(0.0, 0.0, 10.0), loc1=(0.0, 0.025), loc2=(0.0, 0.025), touching=(True, True)
+):
+    force2 = (force[0], -force[1], force[2])
+    forces = np.array([force if touching[0] else (0, 0, 0), force2 if touching[1] else (0, 0, 0)])
+    return gripper_strains(sections, forces, [loc1, loc2])
+
+
+def run(estimator, strain, rng, count=30, start_s=0.0, noise=SIGMA):
+    result = None
+    for k in range(count):
+        result = estimator.update(start_s + 0.002 * k, strain + rng.normal(0.0, noise, 8), 0.04)
+    return result
+
+
+@pytest.mark.parametrize('method', ['model', 'decoupled', 'nn'])
+def test_proper_grasp(sections, rng, method):
+    if method == 'nn' and not DEFAULT_MODEL_FILE.is_file():
+        pytest.skip('no default model')
+    estimator = ContactEstimator(ContactEstimatorConfig(method=method))
+    result = run(estimator, strains(sections), rng)
+    assert result.valid, result.invalid_reason
+    assert result.grasp == GraspClass.PROPER, result.grasp_detail
+    assert result.holding_force_n == pytest.approx(10.0, abs=0.5)
+    assert all(f.in_contact for f in result.fingers)
+    assert result.method == method
+    finger = result.fingers[0]
+    assert np.all(np.abs(finger.location_m) <= 4.0 * finger.location_stddev_m + 1e-4)
+
+
+def test_model_reports_tangential_and_location(sections, rng):
+    estimator = ContactEstimator()
+    result = run(estimator, strains(sections, (3.0, 0.0, 15.0), (0.002, 0.03), (-0.001, 0.02)), rng)
+    first, second = result.fingers
+    assert first.tangential_valid and first.location_valid
+    assert first.force_n[0] == pytest.approx(3.0, abs=4 * first.force_stddev_n[0])
+    np.testing.assert_allclose(
+        first.location_m, (0.002, 0.005), atol=4 * first.location_stddev_m.max()
+    )
+    assert second.force_n[1] == pytest.approx(-first.force_n[1])
+    assert result.grasp == GraspClass.IMPROPER and 'tilted' in result.grasp_detail
+
+
+def test_one_finger_is_marked_assumed(sections, rng):
+    estimator = ContactEstimator()
+    result = run(estimator, strains(sections, touching=(False, True)), rng)
+    assert result.grasp == GraspClass.ONE_FINGER and 'only finger 2' in result.grasp_detail
+    finger = result.fingers[1]
+    assert finger.in_contact and not result.fingers[0].in_contact
+    assert not finger.tangential_valid and not finger.location_valid and finger.location_assumed
+    assert result.holding_force_n == pytest.approx(10.0, abs=0.5)
+    assert math.isinf(finger.force_stddev_n[0])
+
+
+def test_no_contact_and_tare(sections, rng):
+    estimator = ContactEstimator()
+    offset = np.array([1.0, 1.2, -1.0, 2.0, -2.0, -2.1, 0.5, 1.0]) * 1e-6  # untared offsets
+    result = run(estimator, offset, rng, count=250)
+    assert result.grasp == GraspClass.NO_CONTACT
+    ok, message = estimator.tare()
+    assert ok, message
+    result = run(estimator, offset + strains(sections), rng, start_s=1.0)
+    assert result.grasp == GraspClass.PROPER and result.holding_force_n == pytest.approx(
+        10, abs=0.5
+    )
+    ok, message = estimator.tare()
+    assert not ok and 'in contact' in message
+
+
+def test_invalid_inputs_never_raise(sections, rng):
+    estimator = ContactEstimator(
+        ContactEstimatorConfig(validity=ValidityConfig(saturation_strain=1e-3, stuck_samples=20))
+    )
+    good = strains(sections)
+    run(estimator, good, rng)
+    bad = good.copy()
+    bad[2] = np.nan
+    result = estimator.update(1.0, bad)
+    assert not result.valid and 'gauge 3 reads nan' in result.invalid_reason
+    assert math.isnan(result.holding_force_n)
+    bad = good.copy()
+    bad[6] = np.inf
+    assert 'gauge 7' in estimator.update(1.0, bad).invalid_reason
+    bad = good.copy()
+    bad[0] = 2e-3
+    assert 'gauge 1 saturated' in estimator.update(1.0, bad).invalid_reason
+    flags = np.zeros(8, dtype=bool)
+    flags[4] = True
+    assert 'gauge 5 saturated' in estimator.update(1.0, good, saturated=flags).invalid_reason
+    assert 'expected 8 strains' in estimator.update(1.0, [1.0, 2.0]).invalid_reason
+    assert not estimator.update(1.0, 'garbage').valid
+    assert run(estimator, good, rng, start_s=2.0).valid  # recovers
+
+
+def test_stuck_gauge(sections, rng):
+    estimator = ContactEstimator(ContactEstimatorConfig(validity=ValidityConfig(stuck_samples=20)))
+    good = strains(sections)
+    result = None
+    for k in range(40):
+        sample = good + rng.normal(0.0, SIGMA, 8)
+        sample[3] = 1.234e-6
+        result = estimator.update(0.002 * k, sample)
+    assert not result.valid and 'gauge 4 stuck' in result.invalid_reason
+    # noiseless data (every gauge constant) is not a stuck gauge
+    quiet = ContactEstimator(ContactEstimatorConfig(validity=ValidityConfig(stuck_samples=20)))
+    assert run(quiet, good, rng, count=40, noise=0.0).valid
+
+
+def test_unexplained_readings_flagged(sections, rng):
+    estimator = ContactEstimator()
+    broken = strains(sections)
+    broken[5] += 3e-6  # gauge 6 off by 3 microstrain: the two eq. 4.45 disagree
+    result = run(estimator, broken, rng)
+    assert not result.valid and 'not explained by the beam model' in result.invalid_reason
+    assert abs(estimator.diagnostics().force_z_mismatch_n) > 3.0
+
+
+def test_drift_tracked_out_of_contact(sections, rng):
+    from gripper_estimation.tare import TareConfig
+
+    config = ContactEstimatorConfig(
+        tare=TareConfig(drift_time_constant_s=0.5, drift_max_rate_per_s=1e-5, holdoff_s=0.1)
+    )
+    estimator = ContactEstimator(config)
+    drift = np.full(8, 3e-7)
+    run(estimator, drift, rng, count=1500)
+    np.testing.assert_allclose(estimator.diagnostics().drift, drift, atol=1e-7)
+
+
+def test_bad_config_refused():
+    with pytest.raises(ValueError, match='method'):
+        ContactEstimator(ContactEstimatorConfig(method='magic'))
+
+
+def test_missing_model_file_named(tmp_path):
+    from gripper_estimation.neural import ModelFileError
+
+    with pytest.raises(ModelFileError, match='nothing.npz'):
+        ContactEstimator(ContactEstimatorConfig(method='nn', model_file=tmp_path / 'nothing.npz'))

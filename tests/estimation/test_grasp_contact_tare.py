@@ -1,0 +1,96 @@
+import numpy as np
+import pytest
+
+from gripper_estimation.contact_detection import ContactDetectionConfig, ContactDetector
+from gripper_estimation.grasp import FingerContactView, GraspClass, GraspConfig, classify_grasp
+from gripper_estimation.tare import TareConfig, ZeroTracker
+
+
+def view(contact=True, force=(0.0, 0.0, 10.0), location=(0.0, 0.0), valid=True):
+    return FingerContactView(contact, np.array(force), np.array(location), valid, valid)
+
+
+@pytest.mark.parametrize(
+    'fingers, holding, expected, text',
+    [
+        ((view(), view()), 10.0, GraspClass.PROPER, 'near the face centre'),
+        ((view(False), view(False)), 0.0, GraspClass.NO_CONTACT, 'no finger'),
+        ((view(), view(False)), 10.0, GraspClass.ONE_FINGER, 'only finger 1 in contact'),
+        ((view(False), view()), 10.0, GraspClass.ONE_FINGER, 'only finger 2 in contact'),
+        (
+            (view(), view(location=(0.0, 0.013))),
+            10.0,
+            GraspClass.IMPROPER,
+            'finger 2 contact 2 mm from the top edge',
+        ),
+        (
+            (view(location=(0.0, -0.017)), view()),
+            10.0,
+            GraspClass.IMPROPER,
+            'finger 1 contact 2 mm beyond the bottom edge',
+        ),
+        (
+            (view(force=(3.1, 0.0, 10.0)), view(force=(3.1, 0.0, 10.0))),
+            10.0,
+            GraspClass.IMPROPER,
+            'tangential force 3.1 N: object tilted',
+        ),
+        (
+            (view(force=(0, 0, 0.5)), view(force=(0, 0, 0.5))),
+            0.5,
+            GraspClass.IMPROPER,
+            'holding force',
+        ),
+    ],
+)
+def test_grasp_classes(face, fingers, holding, expected, text):
+    grasp, detail = classify_grasp(fingers, face, GraspConfig(), holding)
+    assert grasp == expected and text in detail, detail
+
+
+def test_opening_as_evidence(face):
+    config = GraspConfig(object_width_m=0.040)
+    assert classify_grasp((view(), view()), face, config, 10.0, 0.0405)[0] == GraspClass.PROPER
+    grasp, detail = classify_grasp((view(), view()), face, config, 10.0, 0.030)
+    assert grasp == GraspClass.IMPROPER and 'object width' in detail
+
+
+def test_hysteresis():
+    detector = ContactDetector(ContactDetectionConfig(on_threshold_n=1.0, off_threshold_n=0.5))
+    states = [detector.update([f, 0.0])[0] for f in (0.2, 0.9, 1.1, 0.8, 0.6, 0.4, 0.9, 1.2)]
+    assert states == [False, False, True, True, True, False, False, True]
+
+
+def test_bad_hysteresis_refused():
+    with pytest.raises(ValueError, match='off_threshold_n'):
+        ContactDetector(ContactDetectionConfig(on_threshold_n=0.5, off_threshold_n=1.0))
+
+
+def test_tare_refused_in_contact_and_before_window():
+    tracker = ZeroTracker(TareConfig(window_samples=10))
+    ok, message = tracker.tare(0.0, (False, False))
+    assert not ok and '0 valid readings of the 10' in message
+    for _ in range(10):
+        tracker.record(np.full(8, 1e-6))
+    ok, message = tracker.tare(1.0, (False, True))
+    assert not ok and 'finger 2 in contact' in message
+    ok, _ = tracker.tare(1.0, (False, False))
+    assert ok
+    np.testing.assert_allclose(tracker.offsets, 1e-6)
+
+
+def test_drift_tracking_is_slow_and_rate_limited():
+    config = TareConfig(drift_time_constant_s=1.0, drift_max_rate_per_s=1e-7, holdoff_s=0.1)
+    tracker = ZeroTracker(config)
+    reading = np.full(8, 1e-6)
+    stamps = np.arange(0.0, 20.0, 0.01)
+    for stamp in stamps[:500]:  # 5 s: the rate limit (1e-7 / s) dominates the 1 s time constant
+        tracker.track(stamp, reading, any_contact=False)
+    assert np.all(tracker.drift <= 5e-7 + 1e-12) and np.all(tracker.drift > 4e-7)
+    for stamp in stamps[500:]:
+        tracker.track(stamp, reading, any_contact=False)
+    np.testing.assert_allclose(tracker.offsets, 1e-6, rtol=1e-2)
+    frozen = tracker.offsets.copy()
+    for stamp in stamps[-100:] + 20.0:
+        tracker.track(stamp, reading * 5.0, any_contact=True)
+    np.testing.assert_array_equal(tracker.offsets, frozen)

@@ -1,0 +1,132 @@
+import numpy as np
+import pytest
+import scipy.optimize
+
+from gripper_estimation.beam import decoupled_location_m, finger_holding_forces_n
+from gripper_estimation.inverse import (
+    contacts_to_parameters,
+    full_inverse,
+    model_strains,
+    model_strains_and_jacobian,
+)
+from gripper_estimation.single_finger import decoupled_estimates, single_finger_estimate
+from gripper_estimation.train import sample_contacts
+
+CASES = [
+    # (F_x, F_y, F_z), finger 1 (d_x, d_y), finger 2 (d_x, d_y)
+    ((0.0, 0.0, 10.0), (0.0, 0.025), (0.0, 0.025)),
+    ((0.0, 0.0, 1.0), (0.004, 0.012), (-0.005, 0.038)),
+    ((2.0, 0.0, 15.0), (0.001, 0.030), (-0.002, 0.020)),
+    ((0.0, 2.0, 15.0), (0.0, 0.025), (0.003, 0.028)),
+    ((-1.5, 1.0, 25.0), (-0.006, 0.011), (0.006, 0.039)),
+    ((3.0, -2.5, 5.0), (0.002, 0.035), (0.001, 0.015)),
+    ((0.5, 0.5, 2.0), (-0.003, 0.020), (0.0, 0.030)),
+]
+
+
+@pytest.mark.parametrize('force, loc1, loc2', CASES)
+def test_noiseless_round_trip(sections, face, force, loc1, loc2):
+    theta = contacts_to_parameters(force, [loc1, loc2])
+    estimate = full_inverse(sections, model_strains(sections, theta), 1e-7, face)
+    assert not estimate.ambiguous
+    np.testing.assert_allclose(estimate.force_n, force, atol=1e-9)
+    np.testing.assert_allclose(estimate.locations_m, [loc1, loc2], atol=1e-12)
+    assert estimate.normalised_residual < 1e-12
+
+
+def test_noiseless_random_batch(sections, face):
+    theta = sample_contacts(np.random.default_rng(3), 500, face, tangential_max_n=3.0)
+    estimate = full_inverse(sections, model_strains(sections, theta), 1e-7, face)
+    ok = ~estimate.ambiguous
+    assert ok.mean() > 0.85  # both roots admissible only for some tangential loads
+    np.testing.assert_allclose(estimate.theta[ok], theta[ok], atol=1e-8)
+    untangential = theta[:, 0] ** 2 + theta[:, 1] ** 2 == 0.0
+    assert not np.any(estimate.ambiguous[untangential])
+
+
+def test_jacobian_matches_finite_difference(sections):
+    theta = contacts_to_parameters((1.0, -0.5, 8.0), [(0.001, 0.02), (-0.002, 0.03)])
+    _, jacobian = model_strains_and_jacobian(sections, theta)
+    for k, step in enumerate([1e-4] * 3 + [1e-7] * 4):
+        delta = np.zeros(7)
+        delta[k] = step
+        numeric = (model_strains(sections, theta + delta) - model_strains(sections, theta)) / step
+        np.testing.assert_allclose(jacobian[:, k], numeric, rtol=1e-4, atol=1e-12)
+
+
+def test_closed_form_is_the_least_squares_optimum(sections, face, rng):
+    theta = contacts_to_parameters((1.0, 0.5, 12.0), [(0.002, 0.022), (-0.001, 0.028)])
+    sigma = np.full(8, 2e-7)
+    noisy = model_strains(sections, theta) + rng.normal(0.0, 2e-7, 8)
+    estimate = full_inverse(sections, noisy, sigma, face)
+    fit = scipy.optimize.least_squares(
+        lambda t: (noisy - model_strains(sections, t)) / sigma,
+        estimate.theta + 1e-3,
+        x_scale=[1, 1, 1, 1e-3, 1e-3, 1e-3, 1e-3],
+        xtol=1e-15,
+        ftol=1e-15,
+        gtol=1e-15,
+    )
+    assert estimate.chi2 <= 2.0 * fit.cost + 1e-9
+    np.testing.assert_allclose(estimate.theta, fit.x, rtol=1e-5, atol=1e-8)
+
+
+def test_noise_errors_inside_reported_uncertainty(sections, face):
+    rng = np.random.default_rng(7)
+    theta = contacts_to_parameters((0.5, 0.3, 15.0), [(0.001, 0.026), (-0.002, 0.024)])
+    clean = model_strains(sections, theta)
+    sigma = 1e-7
+    noisy = clean + rng.normal(0.0, sigma, (400, 8))
+    estimate = full_inverse(sections, noisy, sigma, face)
+    z = np.abs(estimate.theta - theta) / estimate.stddev
+    within = np.mean(z <= 2.0, axis=0)
+    assert np.all(within > 0.92), within
+    assert 0.7 < np.mean(estimate.normalised_residual) < 1.3  # chi^2 with one dof
+
+
+def test_tangential_force_is_weakly_observable(sections, face):
+    """F_y reaches the gauges only through the axial term F_y / A: the reported stddev says so."""
+    theta = contacts_to_parameters((0.0, 0.0, 10.0), [(0.0, 0.025), (0.0, 0.025)])
+    stddev = full_inverse(sections, model_strains(sections, theta), 1e-7, face).stddev
+    assert stddev[1] > 10 * stddev[0] and stddev[2] < 0.2
+
+
+def test_fz_consistency_is_the_residual(sections, face):
+    theta = contacts_to_parameters((0.0, 0.0, 10.0), [(0.0, 0.025), (0.0, 0.025)])
+    strain = model_strains(sections, theta)
+    strain[5] += 1e-6  # finger 2 upper gauge: its eq. 4.45 disagrees with finger 1's
+    estimate = full_inverse(sections, strain, 1e-7, face)
+    assert estimate.normalised_residual > 25.0
+    assert abs(estimate.force_z_mismatch_n) > 1.0
+    np.testing.assert_allclose(
+        estimate.force_n[2], np.mean(finger_holding_forces_n(sections, strain))
+    )
+
+
+@pytest.mark.parametrize(
+    'loc1, loc2', [((0.0, 0.025), (0.0, 0.025)), ((0.004, 0.015), (-0.003, 0.035))]
+)
+def test_decoupled_round_trip(sections, loc1, loc2):
+    theta = contacts_to_parameters((0.0, 0.0, 12.0), [loc1, loc2])
+    strain = model_strains(sections, theta)
+    first, second = decoupled_estimates(sections, strain, 1e-7)
+    np.testing.assert_allclose(first.location_m, loc1, atol=1e-12)
+    np.testing.assert_allclose(second.location_m, loc2, atol=1e-12)
+    assert first.force_z_n == pytest.approx(12.0) and second.chi2 < 1e-12
+    np.testing.assert_allclose(decoupled_location_m(sections, strain[:4], 1.0), loc1, atol=1e-12)
+
+
+def test_single_finger_sees_its_holding_force_and_flags_tangential(sections):
+    theta = contacts_to_parameters((0.0, 0.0, 6.0), [(0.002, 0.03), (0.0, 0.025)])
+    strain = model_strains(sections, theta)
+    strain[4:] = 0.0  # finger 2 not touching
+    estimate = single_finger_estimate(sections, strain, 0, 1e-7)
+    assert estimate.force_z_n == pytest.approx(6.0)
+    np.testing.assert_allclose(estimate.location_m, (0.002, 0.03), atol=1e-12)
+    # With a tangential load F_z is still exact (eq. 4.45), and the side gauge flags it.
+    tilted = model_strains(
+        sections, contacts_to_parameters((2.0, 0.0, 6.0), [(0.002, 0.03), (0, 0.025)])
+    )
+    tilted_estimate = single_finger_estimate(sections, tilted, 0, 1e-7)
+    assert tilted_estimate.force_z_n == pytest.approx(6.0)
+    assert tilted_estimate.normalised_residual > 100.0
