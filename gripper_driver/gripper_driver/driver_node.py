@@ -65,6 +65,8 @@ NODE_PARAMETERS = [
     ParameterSpec('frame_id', 'gripper', 'frame of the stamped messages'),
     ParameterSpec('joint_name', 'gripper_opening', 'joint name in joint_states'),
     ParameterSpec('diagnostics_period_s', 1.0, 'period of /diagnostics, s', 0.1, 60.0),
+    ParameterSpec('ground_truth_rate_hz', 100.0, 'rate of sim/ground_truth (backends with a '
+                  'ground truth), Hz', 1.0, 2000.0),
 ]
 COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 CONTACT_MAX_AGE_S = 0.5
@@ -87,6 +89,7 @@ class DriverNode(LifecycleNode):
         self._achieved_rate_hz = 0.0
         self._max_period_s = 0.0
         self._last_tick_s: float | None = None
+        self._next_truth_s = 0.0
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(self.parameters['diagnostics_period_s'], self._publish_diagnostics)
         if self.parameters['autostart']:
@@ -224,7 +227,8 @@ class DriverNode(LifecycleNode):
         self._window_samples += len(samples)
         if self._last_sample is not None:
             self._publish_joint_state()
-        if self.truth_pub is not None:
+        if self.truth_pub is not None and now_s >= self._next_truth_s:
+            self._next_truth_s = now_s + 1.0 / self.parameters['ground_truth_rate_hz']
             truth = backend.ground_truth()
             if truth is not None:
                 self.truth_pub.publish(self._truth_message(truth))

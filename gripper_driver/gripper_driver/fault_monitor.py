@@ -12,7 +12,8 @@ and is reported with a reason. Causes checked on every cycle:
   live converter;
 - stuck gauge: one strain channel identical for ``frozen_samples`` while the others vary.
 
-A fault clears when its cause has been absent for ``recovery_s``.
+A fault clears when its cause has been absent for ``recovery_s``. Before the first sample the
+monitor blocks motion ('waiting for the first sample') without counting a fault.
 """
 from __future__ import annotations
 
@@ -84,6 +85,13 @@ class SensorFaultMonitor:
 
     def update(self, now_s: float, link_ok: bool, link_detail: str = '') -> bool:
         """Evaluate all causes now; return whether a fault is active."""
+        if self._last_sample_s is None:
+            # Not a fault yet: motion is blocked until data arrives, and clears on the first sample.
+            self.active = True
+            self.reason = 'waiting for the first sample' + (
+                '' if link_ok else f' (link: {link_detail or "down"})')
+            self._cause_seen_s = None
+            return True
         cause = None
         if not link_ok:
             cause = f'link lost: {link_detail}' if link_detail else 'link lost'
@@ -98,7 +106,8 @@ class SensorFaultMonitor:
             self.active = True
             self.reason = cause
             self._cause_seen_s = now_s
-        elif self.active and now_s - (self._cause_seen_s or now_s) >= self.config.recovery_s:
+        elif self.active and (self._cause_seen_s is None or
+                              now_s - self._cause_seen_s >= self.config.recovery_s):
             self.active = False
             self.reason = ''
         return self.active

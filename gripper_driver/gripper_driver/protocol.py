@@ -131,7 +131,11 @@ class FrameParser:
                 break
             frame_type, length = buffer[2], buffer[3]
             expected = FIXED_LENGTHS.get(frame_type)
-            if expected is not None and length != expected:
+            if expected is None:
+                self.counters.unknown_type += 1
+                del buffer[:2]
+                continue
+            if length != expected:
                 self.counters.bad_length += 1
                 del buffer[:2]
                 continue
@@ -162,5 +166,4 @@ class FrameParser:
         if frame_type == COMMAND:
             sequence, voltage = _COMMAND.unpack(payload)
             return Command(sequence, voltage)
-        self.counters.unknown_type += 1
-        return None
+        raise AssertionError(f'no decoder for frame type {frame_type}')

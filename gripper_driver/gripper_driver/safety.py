@@ -87,7 +87,9 @@ class CommandGuard:
 
     def update(self, now_s: float, opening_m: float | None, fault: bool) -> float:
         """The voltage to apply now, given the measured opening and the fault state."""
-        dt = 0.0 if self._last_update_s is None else max(0.0, now_s - self._last_update_s)
+        previous_s = self._last_update_s if self._last_update_s is not None else \
+            self._last_command_s
+        dt = 0.0 if previous_s is None else max(0.0, now_s - previous_s)
         self._last_update_s = now_s
         if fault:
             self.zero()

@@ -1,0 +1,137 @@
+"""The driver with its built-in simulator, as a process over DDS, driven as a user would."""
+from __future__ import annotations
+
+import math
+import pathlib
+import signal
+import time
+
+import pytest
+from sensor_msgs.msg import JointState
+
+from gripper_msgs.msg import SimGroundTruth
+from support.processes import wait_until
+from support.suite import Commander, driver_diagnostics, sensors, start_driver
+
+pytestmark = pytest.mark.system
+COMMANDER = str(pathlib.Path(__file__).resolve().parents[1] / 'support' / 'voltage_commander.py')
+
+
+@pytest.fixture
+def driver(ros, launch):
+    return start_driver(ros, launch, 'backend:=sim', 'sim.scenario:=none',
+                        'command_timeout_s:=0.2')
+
+
+def test_publishes_sensors_and_joint_states(ros, driver):
+    readings = sensors(ros)
+    joints = ros.subscribe(JointState, '/joint_states')
+    first = readings.wait_for(timeout_s=10.0)
+    joint = joints.wait_for(timeout_s=10.0)
+    assert len(first.strain) == 8 and not first.fault
+    assert first.opening == pytest.approx(0.0744, abs=5e-4)
+    assert joint.name == ['gripper_opening'] and joint.position[0] == pytest.approx(
+        first.opening, abs=1e-3)
+    readings.clear()
+    time.sleep(1.0)
+    sequences = [m.sequence for m in readings.snapshot()]
+    assert len(sequences) > 350, 'about 500 Hz expected'
+    assert sequences == sorted(sequences)
+
+
+def test_voltage_moves_the_opening_and_stops_when_commands_stop(ros, driver):
+    readings = sensors(ros)
+    truth = ros.subscribe(SimGroundTruth, '/sim/ground_truth')
+    start = readings.wait_for(timeout_s=10.0).opening
+    Commander(ros).hold(-24.0, 1.0)
+    last_command_s = time.monotonic()
+    moving = readings.latest()
+    assert moving.armature_voltage == pytest.approx(-24.0)
+    assert start - moving.opening > 0.005, 'closing at about 8.9 mm/s'
+    readings.wait_for(lambda m: m.armature_voltage == 0.0, 2.0, 'voltage back to zero')
+    assert time.monotonic() - last_command_s < 0.2 + 0.15
+    time.sleep(0.5)  # the fingers coast to rest (mechanical time constant 91 ms)
+    resting = truth.latest()
+    time.sleep(0.5)
+    assert truth.latest().opening == pytest.approx(resting.opening, abs=2e-5)
+    assert truth.latest().armature_voltage == 0.0
+
+
+def test_clamp_and_non_finite_refusal(ros, driver):
+    readings = sensors(ros)
+    commander = Commander(ros)
+    commander.hold(-30.0, 0.3)
+    assert min(m.armature_voltage for m in readings.snapshot()) == pytest.approx(-24.0)
+    commander.hold(5.0, 0.3)
+    commander.hold(math.nan, 0.1)
+    commander.hold(math.inf, 0.1)
+    values = driver_diagnostics(ros)
+    assert int(values['guard_refused_non_finite']) >= 10
+    assert int(values['guard_clamped']) >= 10
+    assert all(abs(m.armature_voltage) <= 24.0 for m in readings.snapshot())
+
+
+def test_slew_rate_limits_the_applied_voltage(ros, launch):
+    start_driver(ros, launch, 'backend:=sim', 'sim.scenario:=none', 'slew_rate_v_per_s:=100.0')
+    readings = sensors(ros)
+    readings.wait_for(timeout_s=10.0)
+    Commander(ros).hold(-20.0, 0.5)
+    messages = readings.snapshot()
+    voltages = [m.armature_voltage for m in messages]
+    stamps = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in messages]
+    for k in range(1, len(messages) - 1):
+        # the voltage in sample k+1 was computed one loop period before it was sampled, so the
+        # change from sample k is bounded by the slew over the two periods around k
+        assert abs(voltages[k + 1] - voltages[k]) <= 100.0 * (stamps[k + 1] - stamps[k - 1]) \
+            + 1e-9
+    assert min(voltages) < -10.0
+
+
+def test_watchdog_when_the_commanding_process_is_killed(ros, driver, launch):
+    readings = sensors(ros)
+    commander = launch(COMMANDER, '-10.0', script=True, label='commander')
+    readings.wait_for(lambda m: m.armature_voltage == pytest.approx(-10.0), 20.0,
+                      'the commander\'s voltage applied')
+    commander.send(signal.SIGKILL)
+    killed_s = time.monotonic()
+    readings.wait_for(lambda m: m.armature_voltage == 0.0, 2.0, 'voltage zero after the kill')
+    assert time.monotonic() - killed_s < 0.2 + 0.2
+
+
+def test_does_not_drive_into_the_open_end_stop(ros, driver):
+    readings = sensors(ros)
+    readings.wait_for(timeout_s=10.0)
+    Commander(ros).hold(24.0, 0.5)
+    values = driver_diagnostics(ros)
+    assert int(values['guard_end_stop_blocks']) > 0
+    assert all(m.armature_voltage <= 0.0 for m in readings.snapshot())
+
+
+@pytest.mark.parametrize('param,named', [('rate_hz:=5000.0', 'rate_hz'),
+                                         ('backend:=bogus', 'unknown backend'),
+                                         ('strain_gains:=[1.0,1.0]', 'strain_gains'),
+                                         ('command_timeout_s:=0.0', 'command_timeout_s')])
+def test_bad_parameters_refused_at_start_up(launch, param, named):
+    process = launch('driver', '--ros-args', '-p', param)
+    assert process.wait(20.0) == 2
+    assert named in process.log()
+
+
+def test_lifecycle_deactivate_zeroes_and_stops_publishing(ros, driver):
+    from lifecycle_msgs.msg import Transition
+    from lifecycle_msgs.srv import ChangeState, GetState
+    readings = sensors(ros)
+    readings.wait_for(timeout_s=10.0)
+    reply = ros.call(ChangeState, '/gripper_driver/change_state',
+                     ChangeState.Request(transition=Transition(id=Transition.TRANSITION_DEACTIVATE)))
+    assert reply.success
+    assert ros.call(GetState, '/gripper_driver/get_state', GetState.Request()).current_state.label \
+        == 'inactive'
+    time.sleep(0.3)
+    readings.clear()
+    time.sleep(0.5)
+    assert readings.snapshot() == []
+    reply = ros.call(ChangeState, '/gripper_driver/change_state',
+                     ChangeState.Request(transition=Transition(id=Transition.TRANSITION_ACTIVATE)))
+    assert reply.success
+    wait_until(readings.latest, 5.0, 'sensors again after activate')

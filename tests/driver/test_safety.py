@@ -1,0 +1,72 @@
+"""CommandGuard: the motor never sees more than the limit, a NaN, or a stale command."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from gripper_driver.safety import CommandGuard, GuardConfig
+
+STROKE = dict(min_opening_m=0.0038, max_opening_m=0.0744)
+
+
+def guard(**overrides) -> CommandGuard:
+    return CommandGuard(GuardConfig(**{**STROKE, 'slew_rate_v_per_s': 1e9, **overrides}))
+
+
+def test_config_refuses_more_than_24_v():
+    with pytest.raises(ValueError, match='24'):
+        GuardConfig(**STROKE, max_voltage_v=30.0)
+
+
+@pytest.mark.parametrize('commanded,applied', [(30.0, 24.0), (-1e9, -24.0), (5.0, 5.0)])
+def test_clamp(commanded, applied):
+    g = guard()
+    assert g.command(commanded, 0.0) is None
+    assert g.update(0.001, 0.04, fault=False) == applied
+
+
+@pytest.mark.parametrize('bad', [math.nan, math.inf, -math.inf])
+def test_non_finite_command_refused_and_counted_previous_kept(bad):
+    g = guard()
+    g.command(3.0, 0.0)
+    assert 'non-finite' in g.command(bad, 0.001)
+    assert g.counters.refused_non_finite == 1
+    assert g.update(0.002, 0.04, fault=False) == 3.0
+
+
+def test_slew_rate_limits_the_change():
+    g = guard(slew_rate_v_per_s=1000.0)
+    g.update(0.0, 0.04, False)
+    g.command(24.0, 0.0)
+    assert g.update(0.002, 0.04, False) == pytest.approx(2.0)
+    assert g.update(0.004, 0.04, False) == pytest.approx(4.0)
+
+
+def test_watchdog_zeroes_at_once_after_the_timeout():
+    g = guard(command_timeout_s=0.1)
+    g.command(10.0, 0.0)
+    assert g.update(0.09, 0.04, False) == 10.0
+    assert g.update(0.11, 0.04, False) == 0.0
+    assert g.counters.timeouts == 1 and g.timed_out
+
+
+def test_no_command_yet_means_zero():
+    assert guard().update(1.0, 0.04, False) == 0.0
+
+
+def test_fault_zeroes_and_a_new_command_is_needed_after_it():
+    g = guard()
+    g.command(10.0, 0.0)
+    assert g.update(0.01, 0.04, fault=True) == 0.0
+    assert g.update(0.02, 0.04, fault=False) == 0.0
+    g.command(10.0, 0.03)
+    assert g.update(0.031, 0.04, fault=False) == 10.0
+
+
+@pytest.mark.parametrize('opening,voltage,expected', [
+    (0.0743, 5.0, 0.0), (0.0743, -5.0, -5.0), (0.0039, -5.0, 0.0), (0.0039, 5.0, 5.0)])
+def test_end_stops(opening, voltage, expected):
+    g = guard()
+    g.command(voltage, 0.0)
+    assert g.update(0.001, opening, False) == expected

@@ -1,0 +1,94 @@
+"""Bring up parts of the suite for system tests, and talk to the virtual device."""
+from __future__ import annotations
+
+import os
+import socket
+import tempfile
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from gripper_msgs.msg import ArmatureCommand, SensorReadings
+
+from .processes import wait_until
+
+COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def start_driver(ros, launch, *params: str, namespace: str = '', label: str = 'driver'):
+    """Start ``driver`` with ``name:=value`` parameters; wait until it publishes sensors."""
+    args = ['--ros-args']
+    if namespace:
+        args += ['-r', f'__ns:={namespace}']
+    for param in params:
+        args += ['-p', param]
+    process = launch('driver', *args, label=label)
+    prefix = namespace.rstrip('/') if namespace else ''
+    ros.wait_ready(process, nodes=[f'{prefix}/gripper_driver'], topics=[f'{prefix}/sensors'])
+    return process
+
+
+class VirtualDevice:
+    """A running ``virtual_device`` with its pty link and control socket."""
+
+    def __init__(self, launch, *args: str) -> None:
+        folder = tempfile.mkdtemp(prefix='gripper-vd-')
+        self.link = os.path.join(folder, 'tty')
+        self.control_path = os.path.join(folder, 'control')
+        self.process = launch('virtual_device', '--link', self.link, '--control',
+                              self.control_path, *args, label='virtual_device')
+        wait_until(lambda: os.path.exists(self.link) and os.path.exists(self.control_path),
+                   10.0, 'the virtual device to serve its pty')
+        self._reply_path = os.path.join(folder, 'reply')
+        self._socket = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
+        self._socket.bind(self._reply_path)
+        self._socket.settimeout(5.0)
+
+    def control(self, command: str) -> str:
+        self._socket.sendto(command.encode(), self.control_path)
+        reply = self._socket.recv(4096).decode()
+        assert reply.startswith('ok'), reply
+        return reply
+
+    def status(self) -> dict[str, float]:
+        words = self.control('status').split()[1:]
+        return {key: float(value) for key, value in (word.split('=') for word in words)}
+
+
+class Commander:
+    """Publishes armature voltages from the test process."""
+
+    def __init__(self, ros, namespace: str = '') -> None:
+        topic = f'{namespace.rstrip("/")}/cmd/armature_voltage' if namespace \
+            else '/cmd/armature_voltage'
+        self.publisher = ros.publisher(ArmatureCommand, topic, COMMAND_QOS)
+
+    def hold(self, voltage_v: float, seconds: float, period_s: float = 0.01) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.publisher.publish(ArmatureCommand(voltage=voltage_v))
+            time.sleep(period_s)
+
+
+def diagnostics_values(ros, name_suffix: str, required_key: str,
+                       timeout_s: float = 5.0) -> dict[str, str]:
+    """The key/values of the next /diagnostics status whose name ends with ``name_suffix``."""
+    collector = ros.subscribe(DiagnosticArray, '/diagnostics', 10)
+
+    def matching(message):
+        return next((s for s in message.status if s.name.endswith(name_suffix) and
+                     any(kv.key == required_key for kv in s.values)), None)
+    status = matching(collector.wait_for(lambda m: matching(m) is not None, timeout_s,
+                                         f'diagnostics of {name_suffix}'))
+    return {kv.key: kv.value for kv in status.values} | {'_message': status.message,
+                                                          '_level': status.level}
+
+
+def driver_diagnostics(ros, timeout_s: float = 5.0) -> dict[str, str]:
+    return diagnostics_values(ros, 'gripper_driver: driver', 'guard_accepted', timeout_s)
+
+
+def sensors(ros, namespace: str = ''):
+    topic = f'{namespace.rstrip("/")}/sensors' if namespace else '/sensors'
+    return ros.subscribe(SensorReadings, topic)

@@ -1,0 +1,27 @@
+"""A separate commanding process: publishes a constant armature voltage at 100 Hz until killed."""
+from __future__ import annotations
+
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from gripper_msgs.msg import ArmatureCommand
+
+
+def main() -> None:
+    voltage_v = float(sys.argv[1])
+    rclpy.init()
+    node = rclpy.create_node('voltage_commander')
+    publisher = node.create_publisher(ArmatureCommand, 'cmd/armature_voltage',
+                                      QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
+    node.create_timer(0.01, lambda: publisher.publish(ArmatureCommand(voltage=voltage_v)))
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+
+
+if __name__ == '__main__':
+    main()
