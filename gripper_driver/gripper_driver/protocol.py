@@ -6,7 +6,7 @@ ROS-free; defined once here and documented in docs/serial_protocol.md. Little-en
 
 The CRC covers type, length and payload. Frame types:
 
-- SAMPLE (0x01, device -> host), 47 bytes: sequence u32, device time u64 (us),
+- SAMPLE (0x01, device -> host), 51 bytes: sequence u32, device time u64 (us),
   potentiometer counts u16, eight strain A/D codes i32 (gauges 1-8), applied armature
   voltage f32 (V), status flags u8 (bit 0: the device saw a command timeout).
 - COMMAND (0x02, host -> device), 8 bytes: sequence u32, armature voltage f32 (V).

@@ -21,8 +21,8 @@ from gripper_driver.protocol import DeviceSample, FrameParser, encode_command
 class SerialBackend(Backend):
     PARAMETERS = [
         ParameterSpec('serial.port', '/dev/ttyUSB0', 'serial device of the gripper board'),
-        ParameterSpec('serial.baud', 921600, 'baud rate (53 bytes per sample: 1 kHz needs '
-                      '>= 530400)', 9600, 4000000),
+        ParameterSpec('serial.baud', 921600, 'baud rate (57 bytes per sample: 1 kHz needs '
+                      '>= 570000)', 9600, 4000000),
         ParameterSpec('serial.reconnect_s', 0.5, 'seconds between attempts to reopen a lost '
                       'port', 0.05, 10.0),
     ]

@@ -1,25 +1,328 @@
-"""Node contact_estimator (executable ``estimator``): skeleton, filled in by the estimator issue."""
+"""Node ``contact_estimator`` (executable ``estimator``): contact from the eight strain gauges.
+
+A thin node over the ROS-free :class:`~gripper_estimation.estimator.ContactEstimator`. For every
+``sensors`` sample (gripper_msgs/SensorReadings, sensor-data QoS) it hands the eight strains,
+the opening and per-gauge saturation flags (from the bridge voltages at the A/D's limit codes)
+to the core and publishes, stamped with the sample's stamp:
+
+- ``contact`` (gripper_msgs/ContactEstimate, reliable, keep last 10), one per sample;
+- ``finger1/wrench``, ``finger2/wrench`` (geometry_msgs/WrenchStamped, sensor-data QoS) for
+  valid estimates.
+
+A sample the driver marks ``fault=True`` is not given to the core: the estimate is invalid with
+the driver's reason. NaN/inf or wrongly sized strains are refused by the core with a reason;
+the node never stops on bad input.
+
+Finger frames (``finger1_frame_id`` / ``finger2_frame_id``, default ``gripper_finger1`` /
+``gripper_finger2``), origin at the centre of the finger face: z normal to the face, pointing
+from the face into the object (F_z = holding force); y along the beam, from the face centre
+towards the tip; x completes a right-handed frame. Force in N; torque in N m is the moment of
+the contact force about the face centre, torque = r x F with r = (x, y, 0) the contact location.
+
+Service ``tare`` (std_srvs/Trigger) zeroes the gauges through the core, which refuses while a
+finger is in contact and says why. ``/diagnostics`` once per second: input and estimate rates,
+residual, drift per gauge, tare state, invalid count and the last reason.
+
+Parameters (declared with ranges; the gripper description comes from DeclaredParameters):
+``method`` (model | decoupled | nn), ``model_file`` (empty = the shipped network), contact
+thresholds, noise sigma, filter window, residual limit, tare window, grasp-check thresholds.
+A bad value or an unloadable model file at start-up ends the node (exit code 2, the reason
+names the parameter or the file). At run time a change is checked first (refused with a
+reason), then recorded; the next sensor sample rebuilds the core with it, keeping the tare.
+"""
 from __future__ import annotations
 
+import pathlib
 import sys
+import time
+from collections.abc import Mapping
+from dataclasses import replace
+from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import WrenchStamped
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from std_srvs.srv import Trigger
 
-from gripper_driver.description import ParameterSpec
+from gripper_driver.description import GripperDescription, ParameterSpec
 from gripper_driver.node_runner import run_node
-from gripper_driver.parameters import DeclaredParameters
+from gripper_driver.parameters import DeclaredParameters, ParameterError
+from gripper_estimation.contact_detection import ContactDetectionConfig
+from gripper_estimation.estimator import (
+    METHODS,
+    ContactEstimator,
+    ContactEstimatorConfig,
+    ValidityConfig,
+)
+from gripper_estimation.grasp import GraspClass, GraspConfig
+from gripper_estimation.messages import (
+    estimate_message,
+    invalid_estimate,
+    sample_inputs,
+    stamp_seconds,
+    wrench_messages,
+)
+from gripper_estimation.neural import DEFAULT_MODEL_FILE, ModelFileError, OneHiddenLayerNetwork
+from gripper_estimation.tare import TareConfig
+from gripper_msgs.msg import ContactEstimate, SensorReadings
+
+_DEFAULTS = ContactEstimatorConfig()
 
 NODE_PARAMETERS = [
-    ParameterSpec('backend', 'sim', 'sensor/motor backend: sim (built-in simulator) or serial'),
-    ParameterSpec('rate_hz', 500.0, 'sensor sampling and publish rate, Hz', 10.0, 2000.0),
+    ParameterSpec('method', _DEFAULTS.method,
+                  'estimation method: model (full inverse of eqs 4.34-4.44), decoupled '
+                  '(eqs 4.45, 5.49-5.51 with F_x = F_y = 0) or nn (trained network)'),
+    ParameterSpec('model_file', '',
+                  'network file (.npz) for method nn; empty = the network shipped with '
+                  'gripper_estimation'),
+    ParameterSpec('contact_on_threshold_n', _DEFAULTS.contact.on_threshold_n,
+                  'a finger comes into contact when its F_z rises above this, N', 0.0, 100.0),
+    ParameterSpec('contact_off_threshold_n', _DEFAULTS.contact.off_threshold_n,
+                  'a finger leaves contact when its F_z falls below this (must be below '
+                  'contact_on_threshold_n), N', 0.0, 100.0),
+    ParameterSpec('strain_sigma', _DEFAULTS.strain_sigma,
+                  'gauge noise per sample, one standard deviation (dimensionless strain)',
+                  1.0e-10, 1.0e-3),
+    ParameterSpec('filter_samples', _DEFAULTS.filter_samples,
+                  'moving-average window at the sensor rate, samples (1 = no filtering)',
+                  1, 1000),
+    ParameterSpec('residual_limit', _DEFAULTS.validity.residual_limit,
+                  'an estimate whose normalised fit residual exceeds this is invalid (gauge '
+                  'fault, misalignment or a load the model lacks); dimensionless', 0.1, 1.0e6),
+    ParameterSpec('tare_window_samples', _DEFAULTS.tare.window_samples,
+                  'readings averaged by a tare, samples', 1, 100000),
+    ParameterSpec('grasp_edge_margin_m', _DEFAULTS.grasp.edge_margin_m,
+                  'a contact closer than this to a face edge is an improper grasp, m',
+                  0.0, 0.05),
+    ParameterSpec('grasp_tangential_fraction', _DEFAULTS.grasp.tangential_fraction,
+                  'tangential force above this fraction of F_z means a tilted object',
+                  0.0, 10.0),
+    ParameterSpec('object_width_m', 0.0,
+                  'width of the object to hold, checked against the opening, m (0 = unknown, '
+                  'no check)', 0.0, 0.2),
+    ParameterSpec('finger1_frame_id', 'gripper_finger1', 'frame of finger1/wrench'),
+    ParameterSpec('finger2_frame_id', 'gripper_finger2', 'frame of finger2/wrench'),
 ]
+# Parameters that go into the core's configuration (a change rebuilds the core).
+CORE_PARAMETERS = frozenset(spec.name for spec in NODE_PARAMETERS) - {
+    'finger1_frame_id', 'finger2_frame_id'}
+CONTACT_QOS = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
+                         reliability=ReliabilityPolicy.RELIABLE)
+DIAGNOSTICS_PERIOD_S = 1.0
+
+
+def model_path(value: str) -> pathlib.Path:
+    """The network file of parameter ``model_file`` (empty = the shipped default)."""
+    return pathlib.Path(value).expanduser() if value.strip() else DEFAULT_MODEL_FILE
+
+
+def estimator_config(values: Mapping[str, Any]) -> tuple[ContactEstimatorConfig | None, str]:
+    """The core's configuration from the node's parameter values, or (None, why not).
+
+    The reason names the parameter (and the file, for the model file). Reading the model file
+    is the only effect; nothing is changed.
+    """
+    method = values['method']
+    if method not in METHODS:
+        return None, f'method={method!r} is not one of {", ".join(METHODS)}'
+    on_n, off_n = values['contact_on_threshold_n'], values['contact_off_threshold_n']
+    if not off_n < on_n:
+        return None, (f'contact_off_threshold_n={off_n} must be below '
+                      f'contact_on_threshold_n={on_n}')
+    width_m = values['object_width_m']
+    config = replace(
+        _DEFAULTS,
+        method=method,
+        strain_sigma=values['strain_sigma'],
+        filter_samples=values['filter_samples'],
+        contact=ContactDetectionConfig(on_threshold_n=on_n, off_threshold_n=off_n),
+        grasp=replace(GraspConfig(), edge_margin_m=values['grasp_edge_margin_m'],
+                      tangential_fraction=values['grasp_tangential_fraction'],
+                      object_width_m=width_m if width_m > 0.0 else None),
+        tare=replace(TareConfig(), window_samples=values['tare_window_samples']),
+        validity=replace(ValidityConfig(), residual_limit=values['residual_limit']),
+        model_file=model_path(values['model_file']),
+    )
+    reason = config.check()
+    if reason:
+        return None, f'estimator configuration refused: {reason}'
+    if method == 'nn' or values['model_file'].strip():
+        try:
+            OneHiddenLayerNetwork.load(config.model_file)
+        except ModelFileError as error:
+            return None, f'model_file: {error}'
+    return config, ''
 
 
 class EstimatorNode(Node):
     def __init__(self) -> None:
         super().__init__('contact_estimator')
         self.parameters = DeclaredParameters(self, NODE_PARAMETERS)
+        self.description: GripperDescription = self.parameters.description()
+        config, reason = estimator_config(self.parameters.values)
+        if config is None:
+            raise ParameterError(f'invalid parameters: {reason}')
+        try:
+            self.core = ContactEstimator(config, self.description)
+        except ValueError as error:  # ModelFileError is one; the core names the cause
+            raise ParameterError(f'invalid parameters: {error}') from error
+        # Intent recorded by the parameter callback, applied by the sample loop.
+        self._pending_config: ContactEstimatorConfig | None = None
+        self._reconfigure_error = ''
+        self._last_estimate: ContactEstimate | None = None
+        self._inputs = self._estimates = 0
+        self._invalid_count = 0
+        self._last_invalid_reason = ''
+        self._window_start_s = time.monotonic()
+        self._window_inputs = self._window_estimates = 0
+        self.add_on_set_parameters_callback(self._check_parameters)
+        self.parameters.on_change(self._record_parameters)
+
+        self.contact_pub = self.create_publisher(ContactEstimate, 'contact', CONTACT_QOS)
+        self.wrench_pubs = [
+            self.create_publisher(WrenchStamped, f'finger{i}/wrench', qos_profile_sensor_data)
+            for i in (1, 2)]
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.sensors_sub = self.create_subscription(
+            SensorReadings, 'sensors', self._on_sensors, qos_profile_sensor_data)
+        # Single-threaded executor: the tare reply and the samples never run concurrently.
+        self.create_service(Trigger, 'tare', self._on_tare)
+        self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
+        self.get_logger().info(
+            f'estimating with method {config.method} from {self.sensors_sub.topic_name}')
+
+    # parameters ---------------------------------------------------------------------------
+    def _check_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
+        """Refuse a change the core cannot be built with (no side effects here)."""
+        names = {p.name for p in parameters}
+        if not names & CORE_PARAMETERS:
+            return SetParametersResult(successful=True)
+        values = dict(self.parameters.values)
+        for parameter in parameters:
+            if parameter.name in CORE_PARAMETERS:
+                values[parameter.name] = parameter.value
+        try:
+            _, reason = estimator_config(values)
+        except (TypeError, ValueError) as error:  # wrong types are refused by DeclaredParameters
+            reason = f'{", ".join(sorted(names))}: {error}'
+        return SetParametersResult(successful=not reason, reason=reason)
+
+    def _record_parameters(self, changed: set[str]) -> None:
+        if changed & CORE_PARAMETERS:
+            config, reason = estimator_config(self.parameters.values)
+            if config is None:  # checked before acceptance; only a vanished file gets here
+                self._reconfigure_error = reason
+                self.get_logger().error(f'parameter change not applied: {reason}')
+            else:
+                self._pending_config = config
+
+    def _apply_pending_config(self) -> None:
+        config, self._pending_config = self._pending_config, None
+        try:
+            core = ContactEstimator(config, self.description)
+        except ValueError as error:
+            self._reconfigure_error = str(error)
+            self.get_logger().error(f'estimator not reconfigured, keeping the old one: {error}')
+            return
+        # Keep the tare offsets and drift state across the rebuild when the tare is unchanged
+        # (the core has no reconfigure call; its zero tracker is the only state worth keeping).
+        zero = getattr(self.core, 'zero', None)
+        if zero is not None and hasattr(core, 'zero') and config.tare == self.core.config.tare:
+            core.zero = zero
+        self.core = core
+        self._reconfigure_error = ''
+        self.get_logger().info(f'estimator reconfigured: method {config.method}')
+
+    # the sample loop ----------------------------------------------------------------------
+    def _on_sensors(self, message: SensorReadings) -> None:
+        self._inputs += 1
+        self._window_inputs += 1
+        if self._pending_config is not None:
+            self._apply_pending_config()
+        if message.fault:
+            reason = f'driver reports a sensor fault: {message.fault_reason or "no reason given"}'
+            estimate = invalid_estimate(message.header, reason, self.core.config.method,
+                                        self._last_estimate)
+            result = None
+        else:
+            strain, opening_m, saturated = sample_inputs(message, self.description.bridge)
+            result = self.core.update(stamp_seconds(message.header.stamp), strain, opening_m,
+                                      saturated)
+            estimate = estimate_message(result, message.header)
+        if not estimate.valid:
+            self._invalid_count += 1
+            self._last_invalid_reason = estimate.invalid_reason
+            self.get_logger().warn(f'invalid estimate: {estimate.invalid_reason}',
+                                   throttle_duration_sec=1.0)
+        self.contact_pub.publish(estimate)
+        self._last_estimate = estimate
+        self._estimates += 1
+        self._window_estimates += 1
+        if result is not None and result.valid:
+            frames = (self.parameters['finger1_frame_id'], self.parameters['finger2_frame_id'])
+            for publisher, wrench in zip(
+                    self.wrench_pubs, wrench_messages(result, message.header.stamp, frames),
+                    strict=True):
+                publisher.publish(wrench)
+
+    # tare ---------------------------------------------------------------------------------
+    def _on_tare(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        response.success, response.message = self.core.tare()
+        if response.success:
+            self.get_logger().info(response.message)
+        else:
+            self.get_logger().warn(response.message)
+        return response
+
+    # diagnostics --------------------------------------------------------------------------
+    def _publish_diagnostics(self) -> None:
+        now_s = time.monotonic()
+        elapsed_s = max(now_s - self._window_start_s, 1e-9)
+        input_rate_hz = self._window_inputs / elapsed_s
+        estimate_rate_hz = self._window_estimates / elapsed_s
+        self._window_start_s, self._window_inputs, self._window_estimates = now_s, 0, 0
+        core = self.core.diagnostics()
+        tare_state = ('not tared' if core.tare_stamp_s is None
+                      else f'tared at t={core.tare_stamp_s:.3f} s')
+        values: dict[str, Any] = {
+            'method': self.core.config.method,
+            'input_rate_hz': round(input_rate_hz, 1),
+            'estimate_rate_hz': round(estimate_rate_hz, 1),
+            'samples_received': self._inputs,
+            'estimates_published': self._estimates,
+            'residual': f'{core.residual:.3g}',
+            'force_z_mismatch_n': f'{core.force_z_mismatch_n:.3g}',
+            'tare_state': tare_state,
+            **{f'drift_gauge_{i + 1}': f'{d:.3e}' for i, d in enumerate(core.drift)},
+            **{f'offset_gauge_{i + 1}': f'{o:.3e}' for i, o in enumerate(core.offsets)},
+            'invalid_count': self._invalid_count,
+            'last_invalid_reason': self._last_invalid_reason,
+            'reconfigure_error': self._reconfigure_error,
+        }
+        status = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: estimator',
+                                  hardware_id=self.sensors_sub.topic_name)
+        last = self._last_estimate
+        if input_rate_hz == 0.0:
+            status.level = DiagnosticStatus.WARN
+            status.message = f'no sensor data on {self.sensors_sub.topic_name}'
+        elif last is not None and not last.valid:
+            status.level, status.message = DiagnosticStatus.WARN, f'invalid: {last.invalid_reason}'
+        elif self._reconfigure_error:
+            status.level = DiagnosticStatus.WARN
+            status.message = f'parameter change not applied: {self._reconfigure_error}'
+        else:
+            status.level = DiagnosticStatus.OK
+            grasp = GraspClass(last.grasp).name if last is not None else 'none'
+            status.message = f'{grasp}: {last.grasp_detail}' if last is not None else 'ok'
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self.diagnostics_pub.publish(array)
 
 
 def main(args: list[str] | None = None) -> None:
     sys.exit(run_node(EstimatorNode, args))
+

@@ -24,6 +24,7 @@ give its Jacobian exactly (up to rounding); the covariance is (J' W J)^-1 with W
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,6 +35,7 @@ from gripper_estimation.beam import (
     finger2_force,
     finger_holding_forces_n,
     gripper_strains,
+    holding_force_n,
 )
 
 PARAMETER_NAMES = ('force_x_n', 'force_y_n', 'force_z_n', 'dx1_m', 'dy1_m', 'dx2_m', 'dy2_m')
@@ -125,22 +127,13 @@ def closed_form_parameters(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Exact solution of eqs 4.34-4.44 for theta from strains that satisfy n . eps = 0.
 
-    Derivation (s F_y is the same on both fingers since finger 2 sees -F_y and s = -1;
-    c = 1/A + d_z/S):
-
-        F_z from eq. 4.45 (both fingers agree after the projection);
-        eps1 = F_z d_y1 / S + c F_y,  eps5 = F_z d_y2 / S + c F_y       -> d_y1, d_y2 given F_y;
-        eps4 + eps8 = F_x (eps1 - eps5) / F_z + 2 F_y / A               -> F_y given F_x;
-        eps4 - eps8 = F_x [(eps1 + eps5 - 2 c F_y) / F_z + 2 d14 / S]
-          => a2 F_x^2 + a1 F_x - (eps4 - eps8) = 0,
-             a2 = c A (eps1 - eps5) / F_z^2,
-             a1 = (eps1 + eps5 - c A (eps4 + eps8)) / F_z + 2 d14 / S,
-             two real roots, and both fit the strains exactly;
-        eps3, eps7 (eq. 4.44) are then affine in d_x1, d_x2 alone.
-
-    The seven unknowns are thus not unique everywhere (the report says they are): the second
-    root is rejected when it puts a contact off the face (``face`` given), otherwise the root
-    with the smaller |(F_x, F_y)| is kept and the result is flagged ambiguous.
+    The algebra is :meth:`ContactSolver.tangential_roots` (derivation there): F_z from
+    eq. 4.45, the lower gauges' m_i = F_z d_yi / S + c F_y, then (F_x, F_y) from the two side
+    gauges, a quadratic in F_x with two real roots that both fit the strains exactly, and
+    d_x1, d_x2 from the 45-degree gauges. The seven unknowns are thus not unique everywhere
+    (the report says they are): the second root is rejected when it puts a contact off the
+    face (``face`` given), otherwise the root with the smaller |F_x| is kept and the result is
+    flagged ambiguous.
 
     Returns theta (..., 7), a flag (...) that is True where the quadratic had no real root
     (the discriminant was clamped to zero; the strains lie outside the model's image) and a
@@ -148,53 +141,325 @@ def closed_form_parameters(
     NaN where F_z <= 0 (no contact: the locations are not defined).
     """
     eps = np.asarray(consistent_strain, dtype=float)
-    s = sections
-    c = 1.0 / s.axial_n + s.dz_m / s.bending_n_m
-    e1, e3, e4, e5, e7, e8 = (eps[..., i] for i in (0, 2, 3, 4, 6, 7))
+    solver = ContactSolver(sections, 1.0)
+    columns = np.moveaxis(eps, -1, 0)
     with np.errstate(divide='ignore', invalid='ignore'):
-        fz = finger_holding_forces_n(s, eps)[..., 0]
+        fz, m1, m2 = solver.front_fit(columns, 1.0)[:3]
         fz = np.where(fz > 0.0, fz, np.nan)
-        total, difference = e4 + e8, e4 - e8
-        a2 = c * s.axial_n * (e1 - e5) / (fz * fz)
-        a1 = (e1 + e5 - c * s.axial_n * total) / fz + 2.0 * s.d14_m / s.bending_n_m
-        discriminant = a1 * a1 + 4.0 * a2 * difference
-        clamped = discriminant < 0.0
-        root = np.sqrt(np.maximum(discriminant, 0.0))
-        # Both roots fit the strains exactly. Prefer the one whose contacts lie on the faces,
-        # then the one with the smaller tangential force (the other comes with a large axial F_y).
-        candidates = []
-        for sign in (1.0, -1.0):
-            denominator = a1 + sign * root
-            fx_root = np.where(denominator != 0.0, 2.0 * difference / denominator, np.inf)
-            fy_root = 0.5 * s.axial_n * (total - fx_root * (e1 - e5) / fz)
-            off_face = np.zeros_like(fz)
-            if face is not None:
-                for lower in (e1, e5):
-                    off_face = off_face + face.distance_outside_y_m(
-                        s.bending_n_m * (lower - c * fy_root) / fz
-                    )
-            candidates.append((fx_root, fy_root, off_face))
-        (fx_a, fy_a, off_a), (fx_b, fy_b, off_b) = candidates
-        keep_a = (
-            (off_a < off_b)
-            | ((off_a == off_b) & (np.hypot(fx_a, fy_a) <= np.hypot(fx_b, fy_b)))
-            | ~np.isfinite(fx_b)
-        )
-        ambiguous = np.isfinite(fx_b) & (off_a == off_b) & (root > 0.0)
-        fx = np.where(keep_a, fx_a, fx_b)
-        fy = np.where(keep_a, fy_a, fy_b)
-        dy1 = s.bending_n_m * (e1 - c * fy) / fz
-        dy2 = s.bending_n_m * (e5 - c * fy) / fz
-        theta = np.stack([fx, fy, fz, np.zeros_like(fz), dy1, np.zeros_like(fz), dy2], axis=-1)
-        # eps3, eps7 are affine in d_x1, d_x2: read value and slope off the forward model.
-        theta_unit = theta.copy()
-        theta_unit[..., 3] = 1.0
-        theta_unit[..., 5] = 1.0
-        both = model_strains(s, np.stack([theta, theta_unit], axis=-2))
-        zero, unit = both[..., 0, :], both[..., 1, :]
-        theta[..., 3] = (e3 - zero[..., 2]) / (unit[..., 2] - zero[..., 2])
-        theta[..., 5] = (e7 - zero[..., 6]) / (unit[..., 6] - zero[..., 6])
+        small, large, clamped = solver.tangential_roots(fz, m1, m2, columns[3], columns[7])
+        if face is not None:
+            off = [
+                face.distance_outside_y_m(solver.heights_m(fz, m1, m2, root[1])[0])
+                + face.distance_outside_y_m(solver.heights_m(fz, m1, m2, root[1])[1])
+                for root in (small, large)
+            ]
+        else:
+            off = [np.zeros_like(fz), np.zeros_like(fz)]
+        finite_large = np.isfinite(large[0]) & np.isfinite(large[1])
+        keep_small = (off[0] <= off[1]) | ~finite_large
+        ambiguous = finite_large & (off[0] == off[1]) & ~clamped
+        fx = np.where(keep_small, small[0], large[0])
+        fy = np.where(keep_small, small[1], large[1])
+        theta = np.stack(solver.parameters(fz, m1, m2, fx, fy, columns[2], columns[6]), axis=-1)
     return theta, clamped, ambiguous
+
+
+def _sqrt(value):
+    """Square root of a float or an array (floats stay floats: the per-sample path)."""
+    return math.sqrt(value) if isinstance(value, float) else np.sqrt(value)
+
+
+def _select(condition, if_true, if_false):
+    """``if_true`` where ``condition`` else ``if_false``, for a bool or a bool array."""
+    if isinstance(condition, (bool, np.bool_)):
+        return if_true if condition else if_false
+    return np.where(condition, if_true, if_false)
+
+
+@dataclass(frozen=True)
+class ContactSolution:
+    """:meth:`ContactSolver.solve`: the contact, its standard deviations and the test.
+
+    Every field is a float (one sample) or an array (batched). ``theta`` is the reported
+    estimate (order :data:`PARAMETER_NAMES`): the maximum-likelihood (ML) estimate where the
+    tangential force is significant, the MAP estimate under the tangential prior otherwise;
+    ``stddev`` its posterior standard deviations. ``ml_tangential_n`` = (F_x, F_y) of the ML
+    estimate and ``ml_tangential_covariance`` = (var F_x, cov, var F_y) of it;
+    ``significance`` = sqrt(F_t' C^-1 F_t) of the ML tangential force (2 dof);
+    ``chi2`` the ML fit's chi^2 (1 dof: the two holding forces' disagreement).
+    """
+
+    theta: tuple
+    stddev: tuple
+    ml_tangential_n: tuple
+    ml_tangential_covariance: tuple
+    significance: object
+    significant: object
+    chi2: object
+    no_real_root: object
+
+
+class ContactSolver:
+    """Closed-form ML and MAP inverse of eqs 4.34-4.44, both fingers touching (SPEC §6).
+
+    Reparametrisation. With c = 1/A + d_z/S, q = 1/Q + d_z/T and m_i = F_z d_yi / S + c F_y
+    (s F_y is the same on both fingers), the eight strains read
+
+        front:  eps1 = m1, eps2 = m1 + F_z d12 / S, eps5 = m2, eps6 = m2 + F_z d12 / S
+        side:   eps4 =  F_x (m1 / F_z + d14 / S - c F_y / F_z) + F_y / A
+                eps8 = -F_x (m2 / F_z + d14 / S - c F_y / F_z) + F_y / A
+        45 deg: eps3 = (m1 + F_z d13 / S - q F_x - F_z d_x1 / T) / 2
+                eps7 = (m2 + F_z d13 / S + q F_x + F_z d_x2 / T) / 2
+
+    so (F_z, m1, m2) are a linear weighted fit of the four front gauges (eq. 4.45 on both
+    fingers, combined by inverse variance), (F_x, F_y) follow from the two side gauges given
+    them, d_x1, d_x2 from the 45-degree gauges, and d_yi = S (m_i - c F_y) / F_z. That last
+    relation is the weakness of the inverse: F_y reaches the gauges only through the side
+    gauges' axial term 2 F_y / A, and any error in F_y moves both d_y by S c / F_z (27 mm N / F_z).
+
+    Estimates. ML: the side equations solved exactly (the small root of a quadratic, see
+    :meth:`tangential_roots`). MAP: the side equations fitted under a gaussian prior
+    F_x, F_y ~ N(0, ``tangential_prior_sigma_n``^2) (proper grasps dominate; inf = no prior)
+    by Gauss-Newton from F_t = 0, weighted by the side gauges' noise plus the front fit's
+    uncertainty propagated through them. Decision: the ML tangential force is *significant*
+    when its Mahalanobis distance from zero exceeds ``significance_k``; then the ML estimate
+    is reported (the prior would bias it), otherwise the MAP one (best conditioned: it borrows
+    the prior's information on F_y, and so on d_y).
+
+    Covariances are linear propagation through the closed forms (posterior H^-1 for the MAP
+    tangential part), checked against (J' W J + P)^-1 of the forward model in the tests. All
+    arithmetic works on floats (one sample, no numpy overhead) and on arrays (batched).
+    """
+
+    def __init__(
+        self,
+        sections: BeamSections,
+        strain_sigma,
+        tangential_prior_sigma_n: float = math.inf,
+        significance_k: float = 4.0,
+    ) -> None:
+        s = sections
+        self.sections = s
+        sigma = strain_sigma_vector(strain_sigma)
+        self.variance = [float(v) for v in sigma * sigma]
+        self.prior_precision = (
+            0.0 if math.isinf(tangential_prior_sigma_n) else 1.0 / tangential_prior_sigma_n**2
+        )
+        self.significance_k = float(significance_k)
+        self.c = 1.0 / s.axial_n + s.dz_m / s.bending_n_m
+        self.q = 1.0 / s.shear_n + s.dz_m / s.torsion_n_m
+        self.rho = 1.0 / s.axial_n
+        self.h = s.d14_m / s.bending_n_m
+        self.g13 = s.d13_m / s.bending_n_m
+        v = self.variance
+        lower_upper = (v[0] + v[1], v[4] + v[5])
+        total = lower_upper[0] + lower_upper[1]
+        self.weights = (lower_upper[1] / total, lower_upper[0] / total)
+        self.gains = (v[0] / total, v[4] / total)
+        self.mismatch_variance = total
+        # Linear map eps -> (F_z, m1, m2) and its covariance at unit variance scale.
+        k = s.bending_n_m / s.d12_m
+        w1, w2 = self.weights
+        g1, g5 = self.gains
+        rows = np.array([
+            [-k * w1, k * w1, 0, 0, -k * w2, k * w2, 0, 0],
+            [1 - g1, g1, 0, 0, g1, -g1, 0, 0],
+            [g5, -g5, 0, 0, 1 - g5, g5, 0, 0],
+        ], dtype=float)
+        self.front_map = rows
+        front = rows @ np.diag(v) @ rows.T
+        self.front_covariance = tuple(tuple(float(x) for x in row) for row in front)
+
+    # Pieces (also used by closed_form_parameters) ------------------------------------------
+
+    def front_fit(self, eps, scale):
+        """(F_z, m1, m2, chi^2, F_z of finger 1, F_z of finger 2) from the front gauges.
+
+        F_z is the inverse-variance mean of the two fingers' eq. 4.45; m1 = eps1 + g1 (d1 - d2),
+        m2 = eps5 - g5 (d1 - d2), with d_i the upper-minus-lower difference of finger i and
+        g = variance of the lower gauge / var(d1 - d2): the weighted projection onto the one
+        linear identity of the model (:data:`CONSISTENCY_VECTOR`).
+        """
+        e1, e2, e5, e6 = eps[0], eps[1], eps[4], eps[5]
+        f1 = holding_force_n(self.sections, e1, e2)
+        f2 = holding_force_n(self.sections, e5, e6)
+        if isinstance(e1, float):
+            f1, f2 = float(f1), float(f2)
+        mismatch = (e2 - e1) - (e6 - e5)
+        fz = self.weights[0] * f1 + self.weights[1] * f2
+        m1 = e1 + self.gains[0] * mismatch
+        m2 = e5 - self.gains[1] * mismatch
+        chi2 = mismatch * mismatch / (self.mismatch_variance * scale)
+        return fz, m1, m2, chi2, f1, f2
+
+    def tangential_roots(self, fz, m1, m2, e4, e8):
+        """Both exact solutions (F_x, F_y) of the side gauges given (F_z, m1, m2).
+
+        With a_i = m_i / F_z + d14 / S, beta = c / F_z, s = eps4 + eps8, t = eps4 - eps8:
+        F_y = A (s - F_x (a1 - a2)) / 2 and a2' F_x^2 + a1' F_x - t = 0 with
+        a2' = beta A (a1 - a2), a1' = a1 + a2 - beta A s. The small root
+        F_x = 2 t / (a1' + sqrt(a1'^2 + 4 a2' t)) is the physical one for contacts on the face
+        (the other comes with |F_y| of the order of F_z and d_y far off the face).
+        Returns (small root, large root, clamped): clamped where the discriminant was < 0.
+        """
+        a1 = m1 / fz + self.h
+        a2 = m2 / fz + self.h
+        beta_a = self.c / (fz * self.rho)
+        total, difference = e4 + e8, e4 - e8
+        quad = beta_a * (a1 - a2)
+        lin = a1 + a2 - beta_a * total
+        disc = lin * lin + 4.0 * quad * difference
+        clamped = disc < 0.0
+        root = _sqrt(0.5 * (disc + abs(disc)))
+        fx_small = 2.0 * difference / (lin + root)
+        fy_small = 0.5 * (total - fx_small * (a1 - a2)) / self.rho
+        if isinstance(quad, float):
+            fx_large = -(lin + root) / (2.0 * quad) if quad != 0.0 else math.inf
+        else:
+            with np.errstate(divide='ignore', invalid='ignore'):
+                fx_large = np.where(quad != 0.0, -(lin + root) / (2.0 * quad), np.inf)
+        with np.errstate(invalid='ignore'):
+            fy_large = 0.5 * (total - fx_large * (a1 - a2)) / self.rho
+        return (fx_small, fy_small), (fx_large, fy_large), clamped
+
+    def heights_m(self, fz, m1, m2, fy):
+        """d_y1, d_y2 = S (m_i - c F_y) / F_z."""
+        scale = self.sections.bending_n_m / fz
+        return scale * (m1 - self.c * fy), scale * (m2 - self.c * fy)
+
+    def parameters(self, fz, m1, m2, fx, fy, e3, e7):
+        """theta from the reduced unknowns and the 45-degree gauges (see the class docstring)."""
+        dy1, dy2 = self.heights_m(fz, m1, m2, fy)
+        arm = self.sections.torsion_n_m / fz
+        dx1 = arm * (m1 + fz * self.g13 - fx * self.q - 2.0 * e3)
+        dx2 = arm * (2.0 * e7 - m2 - fz * self.g13 - fx * self.q)
+        return fx, fy, fz, dx1, dy1, dx2, dy2
+
+    # The estimate --------------------------------------------------------------------------
+
+    def solve(self, eps, scale=1.0, map_iterations: int = 3) -> ContactSolution:
+        """Estimate from eight strains: a sequence of 8 floats, or an array (..., 8).
+
+        ``scale`` multiplies every gauge variance (1 / window length for averaged strains).
+        F_z must be > 0 (the caller checks contact first; batched rows with F_z <= 0 give NaN).
+        """
+        if isinstance(eps, np.ndarray):
+            eps = np.moveaxis(eps, -1, 0)
+        e3, e4, e7, e8 = eps[2], eps[3], eps[6], eps[7]
+        fz, m1, m2, chi2 = self.front_fit(eps, scale)[:4]
+        czz, cz1, cz2 = (x * scale for x in self.front_covariance[0])
+        c11, c12 = (x * scale for x in self.front_covariance[1][1:])
+        c22 = self.front_covariance[2][2] * scale
+        v3, v4, v7, v8 = (self.variance[i] * scale for i in (2, 3, 6, 7))
+        a1 = m1 / fz + self.h
+        a2 = m2 / fz + self.h
+        beta, rho = self.c / fz, self.rho
+        inv_fz = 1.0 / fz
+
+        def side(fx, fy):
+            """Residual, Jacobian (2x2) and effective covariance M of the side equations."""
+            r4 = e4 - (fx * (a1 - beta * fy) + rho * fy)
+            r8 = e8 - (-fx * (a2 - beta * fy) + rho * fy)
+            j11, j12 = a1 - beta * fy, rho - beta * fx
+            j21, j22 = beta * fy - a2, rho + beta * fx
+            # K = d(g4, g8) / d(F_z, m1, m2): the front fit's uncertainty seen by the side gauges
+            k4z = -fx * (m1 - self.c * fy) * inv_fz * inv_fz
+            k41 = fx * inv_fz
+            k8z = fx * (m2 - self.c * fy) * inv_fz * inv_fz
+            k82 = -fx * inv_fz
+            kc4 = (k4z * czz + k41 * cz1, k4z * cz1 + k41 * c11, k4z * cz2 + k41 * c12)
+            kc8 = (k8z * czz + k82 * cz2, k8z * cz1 + k82 * c12, k8z * cz2 + k82 * c22)
+            m44 = v4 + kc4[0] * k4z + kc4[1] * k41
+            m88 = v8 + kc8[0] * k8z + kc8[2] * k82
+            m48 = kc4[0] * k8z + kc4[2] * k82
+            return (r4, r8), (j11, j12, j21, j22), (m44, m48, m88), (kc4, kc8)
+
+        # ML: the exact small root; its covariance J^-1 M J^-T and the significance test.
+        (fx_ml, fy_ml), _, clamped = self.tangential_roots(fz, m1, m2, e4, e8)
+        _, (j11, j12, j21, j22), (m44, m48, m88), kc_ml = side(fx_ml, fy_ml)
+        det = j11 * j22 - j12 * j21
+        i11, i12, i21, i22 = j22 / det, -j12 / det, -j21 / det, j11 / det
+        ml_xx = i11 * i11 * m44 + 2.0 * i11 * i12 * m48 + i12 * i12 * m88
+        ml_xy = i11 * i21 * m44 + (i11 * i22 + i12 * i21) * m48 + i12 * i22 * m88
+        ml_yy = i21 * i21 * m44 + 2.0 * i21 * i22 * m48 + i22 * i22 * m88
+        u4 = j11 * fx_ml + j12 * fy_ml
+        u8 = j21 * fx_ml + j22 * fy_ml
+        m_det = m44 * m88 - m48 * m48
+        d2 = (u4 * u4 * m88 - 2.0 * u4 * u8 * m48 + u8 * u8 * m44) / m_det
+        significance = _sqrt(0.5 * (d2 + abs(d2)))
+        significant = significance > self.significance_k
+
+        # MAP under the prior: Gauss-Newton from F_t = 0 with weight M^-1; posterior H^-1.
+        p = self.prior_precision
+        fx, fy = 0.0 * fz, 0.0 * fz
+        for _ in range(max(map_iterations, 1)):
+            (r4, r8), (j11, j12, j21, j22), (m44, m48, m88), kc_map = side(fx, fy)
+            m_det = m44 * m88 - m48 * m48
+            w44, w48, w88 = m88 / m_det, -m48 / m_det, m44 / m_det
+            # J' W
+            a11 = j11 * w44 + j21 * w48
+            a12 = j11 * w48 + j21 * w88
+            a21 = j12 * w44 + j22 * w48
+            a22 = j12 * w48 + j22 * w88
+            h11 = a11 * j11 + a12 * j21 + p
+            h12 = a11 * j12 + a12 * j22
+            h22 = a21 * j12 + a22 * j22 + p
+            g1 = a11 * r4 + a12 * r8 - p * fx
+            g2 = a21 * r4 + a22 * r8 - p * fy
+            h_det = h11 * h22 - h12 * h12
+            fx = fx + (h22 * g1 - h12 * g2) / h_det
+            fy = fy + (h11 * g2 - h12 * g1) / h_det
+        map_xx, map_xy, map_yy = h22 / h_det, -h12 / h_det, h11 / h_det
+        # Gain of the MAP estimate w.r.t. the side equations: H^-1 J' W.
+        map_gain = (
+            map_xx * a11 + map_xy * a21, map_xx * a12 + map_xy * a22,
+            map_xy * a11 + map_yy * a21, map_xy * a12 + map_yy * a22,
+        )
+
+        fx = _select(significant, fx_ml, fx)
+        fy = _select(significant, fy_ml, fy)
+        cxx = _select(significant, ml_xx, map_xx)
+        cxy = _select(significant, ml_xy, map_xy)
+        cyy = _select(significant, ml_yy, map_yy)
+        gain = tuple(_select(significant, a, b) for a, b in zip(
+            (i11, i12, i21, i22), map_gain, strict=True))
+        kc4 = tuple(_select(significant, a, b) for a, b in zip(kc_ml[0], kc_map[0], strict=True))
+        kc8 = tuple(_select(significant, a, b) for a, b in zip(kc_ml[1], kc_map[1], strict=True))
+        # cov((F_x, F_y), (F_z, m1, m2)) = -G K C_f
+        cross_x = tuple(-(gain[0] * kc4[j] + gain[1] * kc8[j]) for j in range(3))
+        cross_y = tuple(-(gain[2] * kc4[j] + gain[3] * kc8[j]) for j in range(3))
+
+        theta = self.parameters(fz, m1, m2, fx, fy, e3, e7)
+        _, _, _, dx1, dy1, dx2, dy2 = theta
+        s_fz = self.sections.bending_n_m * inv_fz
+        t_fz = self.sections.torsion_n_m * inv_fz
+        sc = self.c * s_fz
+        # d_y1 = S (m1 - c F_y) / F_z: gradient over (F_z, m1, F_y)
+        gz, gm, gy = -dy1 * inv_fz, s_fz, -sc
+        var_dy1 = (gz * gz * czz + gm * gm * c11 + gy * gy * cyy + 2.0 * (
+            gz * gm * cz1 + gz * gy * cross_y[0] + gm * gy * cross_y[1]))
+        gz = -dy2 * inv_fz
+        var_dy2 = (gz * gz * czz + gm * gm * c22 + gy * gy * cyy + 2.0 * (
+            gz * gm * cz2 + gz * gy * cross_y[0] + gm * gy * cross_y[2]))
+        # d_x1 = T (m1 + F_z d13 / S - q F_x - 2 eps3) / F_z: over (F_z, m1, F_x, eps3)
+        gz, gm, gx, g3 = (-dx1 + self.sections.torsion_n_m * self.g13) * inv_fz, t_fz, \
+            -self.q * t_fz, -2.0 * t_fz
+        var_dx1 = (gz * gz * czz + gm * gm * c11 + gx * gx * cxx + g3 * g3 * v3 + 2.0 * (
+            gz * gm * cz1 + gz * gx * cross_x[0] + gm * gx * cross_x[1]))
+        gz, gm = (-dx2 - self.sections.torsion_n_m * self.g13) * inv_fz, -t_fz
+        var_dx2 = (gz * gz * czz + gm * gm * c22 + gx * gx * cxx + g3 * g3 * v7 + 2.0 * (
+            gz * gm * cz2 + gz * gx * cross_x[0] + gm * gx * cross_x[2]))
+        stddev = tuple(_sqrt(abs(v)) for v in (cxx, cyy, czz, var_dx1, var_dy1, var_dx2, var_dy2))
+        return ContactSolution(
+            theta=theta,
+            stddev=stddev,
+            ml_tangential_n=(fx_ml, fy_ml),
+            ml_tangential_covariance=(ml_xx, ml_xy, ml_yy),
+            significance=significance,
+            significant=significant,
+            chi2=chi2,
+            no_real_root=clamped,
+        )
 
 
 @dataclass(frozen=True)
