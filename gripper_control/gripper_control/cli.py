@@ -1,0 +1,114 @@
+"""The ``gripper`` command: bring the suite up and drive it from a terminal.
+
+Conveniences over the same topics and services that ``ros2 service call`` and
+``ros2 topic echo`` use (see README). Exit codes: 0 done, 1 refused by the suite (its message
+is printed), 2 bad argument, 3 no suite running (nothing answered within --timeout).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+EXIT_REFUSED, EXIT_USAGE, EXIT_NO_SUITE = 1, 2, 3
+LEVELS = {'low': 1, 'medium': 2, 'high': 3}
+
+
+
+
+def finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f'{text!r} is not a finite number')
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog='gripper', description=__doc__.splitlines()[0])
+    parser.add_argument('--namespace', '-n', default='/gripper',
+                        help='namespace of the suite (default /gripper)')
+    parser.add_argument('--timeout', type=finite_float, default=5.0,
+                        help='seconds to wait for the suite to answer (default 5)')
+    commands = parser.add_subparsers(dest='command', required=True)
+    up = commands.add_parser('up', help='start the suite as supervised processes')
+    up.add_argument('--backend', choices=['virtual', 'sim', 'serial'], default='virtual',
+                    help='virtual: virtual_device on a pty + serial driver (default); sim: the '
+                         'driver\'s in-process simulator; serial: real hardware on --port')
+    up.add_argument('--port', help='serial device for --backend serial')
+    up.add_argument('--params', help='ROS params YAML for all nodes')
+    up.add_argument('--scenario', default='centred', help='simulated object (default centred)')
+    up.add_argument('--rate-hz', type=finite_float, help='sensor rate (default 500)')
+    opening = commands.add_parser('set-opening', help='move to an opening (m)')
+    opening.add_argument('opening', type=finite_float)
+    force = commands.add_parser('set-force', help='close and hold a force (N) or a level')
+    force.add_argument('force', type=finite_float, nargs='?')
+    force.add_argument('--level', choices=sorted(LEVELS))
+    force.add_argument('--width', type=finite_float, help='expected object width (m)')
+    commands.add_parser('stop', help='stop moving and hold')
+    commands.add_parser('tare', help='zero the strain gauges (refused in contact)')
+    echo = commands.add_parser('echo', help='print a topic')
+    echo.add_argument('topic', choices=['contact', 'state', 'sensors'])
+    echo.add_argument('--count', type=int, default=0, help='stop after N messages')
+    echo.add_argument('--every', type=int, default=1, help='print one message in N')
+    commands.add_parser('status', help='which nodes are alive; mode, opening, force, faults')
+    record = commands.add_parser('record', help='record the suite\'s topics to MCAP')
+    record.add_argument('file')
+    record.add_argument('--duration', type=finite_float, default=0.0,
+                        help='seconds (0: until Ctrl-C)')
+    return parser
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command == 'up':
+        from gripper_control.suite_supervisor import SuiteOptions, run_suite
+        options = SuiteOptions(backend=args.backend, port=args.port, namespace=args.namespace,
+                               params_file=args.params, scenario=args.scenario,
+                               rate_hz=args.rate_hz)
+        if args.backend == 'serial' and not args.port:
+            parser.error('--backend serial needs --port DEV')
+        sys.exit(run_suite(options))
+    if args.command == 'set-force' and (args.force is None) == (args.level is None):
+        parser.error('give a force in N or --level low|medium|high (one of them)')
+    from gripper_control.cli_client import SuiteClient, SuiteNotRunning
+    try:
+        with SuiteClient(args.namespace, args.timeout) as client:
+            sys.exit(run_command(client, args))
+    except SuiteNotRunning as error:
+        print(f'gripper: {error}', file=sys.stderr)
+        sys.exit(EXIT_NO_SUITE)
+    except KeyboardInterrupt:
+        sys.exit(0)
+
+
+def run_command(client, args) -> int:
+    if args.command == 'set-opening':
+        return report(client.set_opening(args.opening))
+    if args.command == 'set-force':
+        level = LEVELS[args.level] if args.level else 0
+        return report(client.set_force(args.force or 0.0, level, args.width or 0.0))
+    if args.command == 'stop':
+        return report(client.trigger('stop'))
+    if args.command == 'tare':
+        return report(client.trigger('tare'))
+    if args.command == 'echo':
+        client.echo(args.topic, args.count, max(1, args.every), print)
+        return 0
+    if args.command == 'status':
+        print(client.status_text())
+        return 0
+    if args.command == 'record':
+        from gripper_control.recorder import record
+        return record(client, args.file, args.duration)
+    raise AssertionError(args.command)
+
+
+def report(reply: tuple[bool, str]) -> int:
+    success, message = reply
+    print(message if success else f'refused: {message}', file=sys.stdout if success
+          else sys.stderr)
+    return 0 if success else EXIT_REFUSED

@@ -1,0 +1,149 @@
+"""The ROS side of the ``gripper`` command: service calls, echo and status with bounded waits."""
+from __future__ import annotations
+
+import math
+import time
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from std_srvs.srv import Trigger
+
+from gripper_msgs.msg import ContactEstimate, GripperState, SensorReadings
+from gripper_msgs.srv import SetForce, SetOpening
+
+NODES = ('gripper_driver', 'gripper_controller', 'contact_estimator')
+MODE_NAMES = ['IDLE', 'POSITIONING', 'APPROACHING', 'FORCE_CONTROL', 'HOLDING',
+              'STOPPED_ON_CONTACT', 'FAULT']
+GRASP_NAMES = ['NO_CONTACT', 'ONE_FINGER', 'PROPER', 'IMPROPER']
+TOPICS = {'contact': (ContactEstimate, QoSProfile(depth=10)),
+          'state': (GripperState, QoSProfile(depth=10)),
+          'sensors': (SensorReadings, qos_profile_sensor_data)}
+
+
+class SuiteNotRunning(RuntimeError):
+    """Nothing of the suite answered within the timeout."""
+
+
+class SuiteClient:
+    def __init__(self, namespace: str, timeout_s: float) -> None:
+        self.namespace = '/' + namespace.strip('/') if namespace.strip('/') else ''
+        self.timeout_s = timeout_s
+
+    def __enter__(self) -> SuiteClient:
+        rclpy.init()
+        self.node = Node('gripper_cli', namespace=self.namespace or '/')
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.node.destroy_node()
+        rclpy.try_shutdown()
+
+    def name(self, relative: str) -> str:
+        return f'{self.namespace}/{relative}'
+
+    def _call(self, service_type, relative: str, request):
+        client = self.node.create_client(service_type, self.name(relative))
+        if not client.wait_for_service(timeout_sec=self.timeout_s):
+            raise SuiteNotRunning(
+                f'no service {self.name(relative)} after {self.timeout_s:g} s: is the suite '
+                f'running (gripper up) in namespace {self.namespace or "/"}?')
+        future = client.call_async(request)
+        rclpy.spin_until_future_complete(self.node, future, timeout_sec=self.timeout_s)
+        if not future.done():
+            raise SuiteNotRunning(f'{self.name(relative)} did not answer in {self.timeout_s:g} s')
+        return future.result()
+
+    def set_opening(self, opening_m: float) -> tuple[bool, str]:
+        reply = self._call(SetOpening, 'set_opening', SetOpening.Request(opening=opening_m))
+        return reply.success, reply.message
+
+    def set_force(self, force_n: float, level: int, width_m: float) -> tuple[bool, str]:
+        reply = self._call(SetForce, 'set_force', SetForce.Request(
+            force=force_n, level=level, expected_width=width_m))
+        return reply.success, reply.message
+
+    def trigger(self, relative: str) -> tuple[bool, str]:
+        reply = self._call(Trigger, relative, Trigger.Request())
+        return reply.success, reply.message
+
+    def echo(self, topic: str, count: int, every: int, out) -> None:
+        message_type, qos = TOPICS[topic]
+        received = []
+
+        def on_message(message) -> None:
+            received.append(1)
+            if (len(received) - 1) % every == 0:
+                out(format_message(topic, message))
+
+        self.node.create_subscription(message_type, self.name(topic), on_message, qos)
+        deadline = time.monotonic() + self.timeout_s
+        while count == 0 or len(received) < count:
+            rclpy.spin_once(self.node, timeout_sec=0.1)
+            if not received and time.monotonic() > deadline:
+                raise SuiteNotRunning(f'nothing on {self.name(topic)} after {self.timeout_s:g} s')
+
+    def latest(self, message_type, relative: str, qos, timeout_s: float):
+        box = []
+        subscription = self.node.create_subscription(message_type, self.name(relative),
+                                                     box.append, qos)
+        deadline = time.monotonic() + timeout_s
+        while not box and time.monotonic() < deadline:
+            rclpy.spin_once(self.node, timeout_sec=0.05)
+        self.node.destroy_subscription(subscription)
+        return box[-1] if box else None
+
+    def status_text(self) -> str:
+        deadline = time.monotonic() + min(self.timeout_s, 2.0)
+        alive: set[str] = set()
+        while time.monotonic() < deadline and len(alive) < len(NODES):
+            rclpy.spin_once(self.node, timeout_sec=0.1)
+            alive = {name for name, ns in self.node.get_node_names_and_namespaces()
+                     if ns.rstrip('/') == self.namespace and name in NODES}
+        if not alive:
+            raise SuiteNotRunning(f'no gripper node is running in namespace '
+                                  f'{self.namespace or "/"}')
+        lines = [f'nodes in {self.namespace or "/"}:'] + [
+            f'  {name:20s} {"alive" if name in alive else "NOT RUNNING"}' for name in NODES]
+        state = self.latest(GripperState, 'state', QoSProfile(depth=10), 1.5)
+        if state is not None:
+            lines.append(f'mode: {MODE_NAMES[state.mode]} ({state.detail})')
+            lines.append(f'opening: {state.opening * 1000:.2f} mm'
+                         + (f' (target {state.target_opening * 1000:.2f} mm)'
+                            if math.isfinite(state.target_opening) else ''))
+            lines.append(f'holding force: {state.holding_force:.2f} N'
+                         + (f' (target {state.target_force:.2f} N)'
+                            if math.isfinite(state.target_force) else ''))
+            lines.append(f'armature voltage: {state.armature_voltage:.2f} V')
+        sensors = self.latest(SensorReadings, 'sensors', qos_profile_sensor_data, 1.0)
+        if sensors is not None:
+            lines.append('driver: ' + (f'FAULT: {sensors.fault_reason}' if sensors.fault
+                                       else 'ok'))
+        diagnostics = self.latest(DiagnosticArray, '/diagnostics', QoSProfile(depth=10), 1.5)
+        if diagnostics is not None:
+            for status in diagnostics.status:
+                if status.level >= 2 and status.name.startswith(self.namespace):
+                    lines.append(f'diagnostics ERROR {status.name}: {status.message}')
+        return '\n'.join(lines)
+
+
+def format_message(topic: str, message) -> str:
+    stamp = message.header.stamp.sec + 1e-9 * message.header.stamp.nanosec
+    if topic == 'contact':
+        fingers = '  '.join(
+            f'f{i + 1}: {"touch" if f.in_contact else "free "} Fz={f.force.z:6.2f} N '
+            f'at ({f.location.x * 1000:+5.1f}, {f.location.y * 1000:+5.1f}) mm'
+            for i, f in enumerate(message.fingers))
+        verdict = GRASP_NAMES[message.grasp] if message.grasp < len(GRASP_NAMES) else '?'
+        validity = '' if message.valid else f'  INVALID: {message.invalid_reason}'
+        return (f'{stamp:.3f} {verdict:10s} F={message.holding_force:6.2f} N  {fingers}  '
+                f'{message.grasp_detail}{validity}')
+    if topic == 'state':
+        return (f'{stamp:.3f} {MODE_NAMES[message.mode]:18s} opening={message.opening * 1e3:7.2f}'
+                f' mm force={message.holding_force:6.2f} N u={message.armature_voltage:+6.2f} V'
+                f' {message.detail}')
+    return (f'{stamp:.3f} #{message.sequence} opening={message.opening * 1e3:7.2f} mm '
+            f'rate={message.opening_rate * 1e3:+6.2f} mm/s u={message.armature_voltage:+6.2f} V '
+            f'strain[ue]=' + ' '.join(f'{s * 1e6:+6.2f}' for s in message.strain)
+            + (f' FAULT: {message.fault_reason}' if message.fault else ''))
