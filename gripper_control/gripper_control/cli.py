@@ -109,6 +109,9 @@ def run_command(client, args) -> int:
 
 def report(reply: tuple[bool, str]) -> int:
     success, message = reply
-    print(message if success else f'refused: {message}', file=sys.stdout if success
-          else sys.stderr)
+    if success:
+        print(message)
+    else:
+        print(message if message.startswith('refused') else f'refused: {message}',
+              file=sys.stderr)
     return 0 if success else EXIT_REFUSED

@@ -41,7 +41,7 @@ class SuiteClient:
         rclpy.try_shutdown()
 
     def name(self, relative: str) -> str:
-        return f'{self.namespace}/{relative}'
+        return relative if relative.startswith('/') else f'{self.namespace}/{relative}'
 
     def _call(self, service_type, relative: str, request):
         client = self.node.create_client(service_type, self.name(relative))
@@ -95,7 +95,7 @@ class SuiteClient:
         return box[-1] if box else None
 
     def status_text(self) -> str:
-        deadline = time.monotonic() + min(self.timeout_s, 2.0)
+        deadline = time.monotonic() + min(self.timeout_s, 3.0)
         alive: set[str] = set()
         while time.monotonic() < deadline and len(alive) < len(NODES):
             rclpy.spin_once(self.node, timeout_sec=0.1)
@@ -123,7 +123,8 @@ class SuiteClient:
         diagnostics = self.latest(DiagnosticArray, '/diagnostics', QoSProfile(depth=10), 1.5)
         if diagnostics is not None:
             for status in diagnostics.status:
-                if status.level >= 2 and status.name.startswith(self.namespace):
+                level = status.level[0] if isinstance(status.level, bytes) else status.level
+                if level >= 2 and status.name.startswith(self.namespace):
                     lines.append(f'diagnostics ERROR {status.name}: {status.message}')
         return '\n'.join(lines)
 

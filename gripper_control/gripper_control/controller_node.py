@@ -1,25 +1,293 @@
-"""Node gripper_controller (executable ``controller``): skeleton, filled in by the controller issue."""
+"""Node ``gripper_controller`` (executable ``controller``): the hybrid force/position controller.
+
+A thin node over :class:`gripper_control.controller.GripperController` (STYLE: the loop owns
+the state). Service and action callbacks validate and record an intent and answer at once;
+the control timer (``control_rate_hz``) steps the core with the latest sensor sample and
+publishes ``cmd/armature_voltage`` and ``state``.
+
+- services ``set_opening`` (SetOpening), ``set_force`` (SetForce), ``stop`` (Trigger);
+- action ``gripper_command`` (GripperCommand): feedback at ``feedback_rate_hz``; a newer goal,
+  or a service intent, preempts it (aborted, with the result so far); cancel stops and holds;
+- the holding force is eq. 4.45 on the sensor strains (gripper_estimation.beam, the one
+  definition); ``contact`` from the estimator is only watched, for diagnostics.
+"""
 from __future__ import annotations
 
+import dataclasses
+import math
 import sys
+import threading
+import time
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from std_srvs.srv import Trigger
 
+from gripper_control.controller import GripperController, Measurement
+from gripper_control.force_control import ForceControlConfig
+from gripper_control.modes import ControllerConfig, Mode, validate_opening_intent
+from gripper_control.time_optimal import PositioningConfig
 from gripper_driver.description import ParameterSpec
 from gripper_driver.node_runner import run_node
-from gripper_driver.parameters import DeclaredParameters
+from gripper_driver.parameters import DeclaredParameters, ParameterError
+from gripper_estimation.beam import BeamSections, finger_holding_forces_n
+from gripper_msgs.action import GripperCommand
+from gripper_msgs.msg import ArmatureCommand, ContactEstimate, GripperState, SensorReadings
+from gripper_msgs.srv import SetForce, SetOpening
 
 NODE_PARAMETERS = [
-    ParameterSpec('backend', 'sim', 'sensor/motor backend: sim (built-in simulator) or serial'),
-    ParameterSpec('rate_hz', 500.0, 'sensor sampling and publish rate, Hz', 10.0, 2000.0),
+    ParameterSpec('control_rate_hz', 250.0, 'control loop rate, Hz', 10.0, 2000.0),
+    ParameterSpec('state_rate_hz', 50.0, 'rate of the state topic, Hz', 1.0, 1000.0),
+    ParameterSpec('feedback_rate_hz', 20.0, 'rate of the action feedback, Hz', 1.0, 200.0),
+    ParameterSpec('contact_max_age_s', 1.0, 'the estimator counts as absent when its last '
+                  'contact estimate is older than this, s', 0.05, 60.0),
 ]
+# Documented ranges for the settings a user is most likely to change; the remaining fields of
+# the configuration dataclasses are declared with a generic range (see their docstrings).
+KNOWN_RANGES = {
+    'max_force_n': (0.1, 400.0, 'largest holding force a request may ask for, N'),
+    'low_force_n': (0.1, 400.0, 'force of level LOW, N'),
+    'medium_force_n': (0.1, 400.0, 'force of level MEDIUM, N'),
+    'high_force_n': (0.1, 400.0, 'force of level HIGH, N'),
+    'contact_force_threshold_n': (0.1, 400.0, 'an unexpected contact force above this stops '
+                                  'a move (STOPPED_ON_CONTACT), N'),
+    'search_speed_m_per_s': (1.0e-5, 0.01, 'closing speed of set_force without an expected '
+                             'width, m/s'),
+}
+COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def config_specs(config_class, prefix: str = '') -> list[ParameterSpec]:
+    """ParameterSpecs for the scalar fields of a configuration dataclass (its defaults)."""
+    specs = []
+    for field in dataclasses.fields(config_class):
+        default = field.default
+        if default is dataclasses.MISSING:
+            continue
+        name = f'{prefix}{field.name}'
+        if isinstance(default, bool):
+            specs.append(ParameterSpec(name, default, f'{config_class.__name__}.{field.name}',
+                                       read_only=True))
+            continue
+        low, high, text = KNOWN_RANGES.get(
+            field.name, (0.0, 1.0e6, f'{config_class.__name__}.{field.name} (see its docstring)'))
+        specs.append(ParameterSpec(name, float(default), text, low, high, read_only=True))
+    return specs
+
+
+def controller_config(values: dict) -> ControllerConfig:
+    """Build the controller's configuration from declared parameter values."""
+    def section(config_class, prefix: str):
+        return config_class(**{f.name: values[f'{prefix}{f.name}']
+                               for f in dataclasses.fields(config_class)
+                               if f'{prefix}{f.name}' in values})
+    return dataclasses.replace(section(ControllerConfig, ''),
+                               positioning=section(PositioningConfig, 'positioning.'),
+                               force=section(ForceControlConfig, 'force.'))
 
 
 class ControllerNode(Node):
     def __init__(self) -> None:
         super().__init__('gripper_controller')
-        self.parameters = DeclaredParameters(self, NODE_PARAMETERS)
+        specs = (NODE_PARAMETERS + config_specs(ControllerConfig)
+                 + config_specs(PositioningConfig, 'positioning.')
+                 + config_specs(ForceControlConfig, 'force.'))
+        self.parameters = DeclaredParameters(self, specs)
+        self.description = self.parameters.description()
+        try:
+            config = controller_config(self.parameters.values)
+        except ValueError as error:
+            raise ParameterError(str(error)) from error
+        self.sections = BeamSections.from_params(self.description.beam)
+        self.core = GripperController(self.description, config)
+        self._lock = threading.RLock()
+        self._latest: Measurement | None = None
+        self._last_step_s: float | None = None
+        self._last_state_s = 0.0
+        self._last_mode: Mode | None = None
+        self._contact_s: float | None = None
+        self._goal_handle = None
+        self._steps = 0
+        self._window_start_s = time.monotonic()
+        self._achieved_rate_hz = 0.0
+
+        loop_group = MutuallyExclusiveCallbackGroup()
+        self.voltage_pub = self.create_publisher(ArmatureCommand, 'cmd/armature_voltage',
+                                                 COMMAND_QOS)
+        self.state_pub = self.create_publisher(GripperState, 'state', 10)
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_subscription(SensorReadings, 'sensors', self._on_sensors,
+                                 qos_profile_sensor_data, callback_group=loop_group)
+        self.create_subscription(ContactEstimate, 'contact', self._on_contact, 10)
+        self.create_service(SetOpening, 'set_opening', self._on_set_opening)
+        self.create_service(SetForce, 'set_force', self._on_set_force)
+        self.create_service(Trigger, 'stop', self._on_stop)
+        self._action = ActionServer(
+            self, GripperCommand, 'gripper_command', execute_callback=self._execute_goal,
+            goal_callback=self._on_goal, handle_accepted_callback=self._on_goal_accepted,
+            cancel_callback=lambda _: CancelResponse.ACCEPT,
+            callback_group=ReentrantCallbackGroup())
+        self.create_timer(1.0 / self.parameters['control_rate_hz'], self._step,
+                          callback_group=loop_group)
+        self.create_timer(1.0, self._publish_diagnostics)
+        self.get_logger().info('ready: set_opening, set_force, stop, gripper_command')
+
+    # inputs ----------------------------------------------------------------------------
+    def _on_sensors(self, message: SensorReadings) -> None:
+        strain = list(message.strain)
+        if len(strain) != 8:
+            return
+        forces = finger_holding_forces_n(self.sections, strain)
+        stamp_s = message.header.stamp.sec + 1e-9 * message.header.stamp.nanosec
+        self._latest = Measurement(
+            stamp_s=stamp_s, opening_m=message.opening,
+            finger_forces_n=(float(forces[0]), float(forces[1])),
+            opening_rate_m_per_s=message.opening_rate,
+            armature_voltage_v=message.armature_voltage, sequence=message.sequence,
+            fault=message.fault, fault_reason=message.fault_reason)
+
+    def _on_contact(self, message: ContactEstimate) -> None:
+        self._contact_s = time.monotonic()
+
+    def _reply(self, response, reply):
+        response.success, response.message = reply.success, reply.message
+        if not reply.success:
+            self.get_logger().warn(reply.message)
+        return response
+
+    def _intent(self, response, accept):
+        """Apply an intent under the lock; an accepted one preempts the active goal."""
+        with self._lock:
+            reply = accept()
+            if reply.success:
+                self._goal_handle = None
+            return self._reply(response, reply)
+
+    def _on_set_opening(self, request, response):
+        return self._intent(response, lambda: self.core.set_opening(request.opening))
+
+    def _on_set_force(self, request, response):
+        width = request.expected_width if request.expected_width != 0.0 else None
+        force = request.force if request.level == SetForce.Request.CUSTOM else None
+        return self._intent(response, lambda: self.core.set_force(force, int(request.level),
+                                                                  width))
+
+    def _on_stop(self, request, response):
+        return self._intent(response, self.core.stop)
+
+    # action ----------------------------------------------------------------------------
+    def _on_goal(self, goal) -> GoalResponse:
+        _, reason = validate_opening_intent(goal.opening, goal.max_force,
+                                            self.description.stroke, self.core.config)
+        if reason is None and self.core.state.mode == Mode.FAULT:
+            reason = 'the controller is in FAULT'
+        if reason:
+            self.get_logger().warn(f'gripper_command goal rejected: {reason}')
+            return GoalResponse.REJECT
+        return GoalResponse.ACCEPT
+
+    def _on_goal_accepted(self, goal_handle) -> None:
+        with self._lock:
+            reply = self.core.command_gripper(goal_handle.request.opening,
+                                              goal_handle.request.max_force)
+            if not reply.success:
+                self.get_logger().warn(f'gripper_command: {reply.message}')
+            self._goal_handle = goal_handle if reply.success else None
+        goal_handle.execute()
+
+    def _result(self, reached: bool, stalled: bool) -> GripperCommand.Result:
+        state = self.core.state
+        return GripperCommand.Result(
+            opening=_finite_or(state.opening_m, 0.0), force=_finite_or(state.holding_force_n, 0.0),
+            stalled=stalled, reached_goal=reached)
+
+    def _execute_goal(self, goal_handle):
+        period = 1.0 / self.parameters['feedback_rate_hz']
+        while True:
+            with self._lock:
+                if self._goal_handle is not goal_handle:   # preempted by a newer intent
+                    goal_handle.abort()
+                    return self._result(False, False)
+                if goal_handle.is_cancel_requested:
+                    self.core.stop()
+                    self._goal_handle = None
+                    goal_handle.canceled()
+                    return self._result(False, False)
+                status = self.core.goal_status()
+                state = self.core.state
+                if state.mode == Mode.FAULT:
+                    self._goal_handle = None
+                    goal_handle.abort()
+                    return self._result(False, False)
+                if status is not None and status.done:
+                    self._goal_handle = None
+                    goal_handle.succeed()
+                    return self._result(status.reached_goal, status.stalled)
+            goal_handle.publish_feedback(GripperCommand.Feedback(
+                opening=_finite_or(state.opening_m, 0.0),
+                force=_finite_or(state.holding_force_n, 0.0), mode=int(state.mode)))
+            time.sleep(period)
+
+    # loop ------------------------------------------------------------------------------
+    def _step(self) -> None:
+        now_s = time.monotonic()
+        dt_s = 0.0 if self._last_step_s is None else now_s - self._last_step_s
+        self._last_step_s = now_s
+        with self._lock:
+            result = self.core.step(self._latest, dt_s)
+        self.voltage_pub.publish(ArmatureCommand(voltage=float(result.voltage_v)))
+        self._steps += 1
+        state = result.state
+        if state.mode != self._last_mode or \
+                now_s - self._last_state_s >= 1.0 / self.parameters['state_rate_hz']:
+            if state.mode != self._last_mode:
+                self.get_logger().info(f'{Mode(state.mode).name}: {state.detail}')
+            self._last_mode = state.mode
+            self._last_state_s = now_s
+            self._publish_state(state)
+
+    def _publish_state(self, state) -> None:
+        message = GripperState(
+            mode=int(state.mode), opening=state.opening_m,
+            opening_rate=state.opening_rate_m_per_s, target_opening=state.target_opening_m,
+            holding_force=state.holding_force_n, target_force=state.target_force_n,
+            armature_voltage=state.voltage_v, at_target=bool(state.at_target),
+            stalled=bool(state.stalled), detail=state.detail)
+        message.header.stamp = self.get_clock().now().to_msg()
+        self.state_pub.publish(message)
+
+    def _publish_diagnostics(self) -> None:
+        now_s = time.monotonic()
+        self._achieved_rate_hz = self._steps / max(now_s - self._window_start_s, 1e-9)
+        self._steps, self._window_start_s = 0, now_s
+        state = self.core.state
+        estimator_age = None if self._contact_s is None else now_s - self._contact_s
+        estimator_ok = estimator_age is not None and \
+            estimator_age < self.parameters['contact_max_age_s']
+        status = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: controller')
+        if state.mode == Mode.FAULT:
+            status.level, status.message = DiagnosticStatus.ERROR, f'FAULT: {state.detail}'
+        elif not estimator_ok:
+            status.level, status.message = DiagnosticStatus.WARN, \
+                'no contact estimate (estimator not running?): control continues on eq. 4.45'
+        else:
+            status.level, status.message = DiagnosticStatus.OK, Mode(state.mode).name
+        values = {'mode': Mode(state.mode).name, 'detail': state.detail,
+                  'control_rate_hz_achieved': round(self._achieved_rate_hz, 1),
+                  'voltage_v': round(state.voltage_v, 3),
+                  'estimator_age_s': 'never' if estimator_age is None else round(estimator_age, 3)}
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self.diagnostics_pub.publish(array)
+
+
+def _finite_or(value: float, fallback: float) -> float:
+    return value if math.isfinite(value) else fallback
 
 
 def main(args: list[str] | None = None) -> None:
-    sys.exit(run_node(ControllerNode, args))
+    sys.exit(run_node(ControllerNode, args, threads=4))

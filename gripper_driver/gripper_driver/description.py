@@ -33,6 +33,7 @@ class ParameterSpec:
     description: str
     min: float | None = None
     max: float | None = None
+    read_only: bool = False
 
     def check(self, value: Any) -> str | None:
         """Return why ``value`` is not acceptable for this parameter, or None if it is."""

@@ -50,7 +50,7 @@ NODE_PARAMETERS = [
                   1.0, 1.0e6),
     ParameterSpec('end_stop_margin_m', 2.0e-4, 'refuse to drive further into an end stop '
                   'closer than this, m', 0.0, 0.01),
-    ParameterSpec('stale_timeout_s', 0.1, 'fault when no sample arrives for this long, s',
+    ParameterSpec('stale_timeout_s', 0.2, 'fault when no sample arrives for this long, s',
                   0.005, 10.0),
     ParameterSpec('frozen_samples', 50, 'fault when this many identical samples arrive', 3,
                   100000),

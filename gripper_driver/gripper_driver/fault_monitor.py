@@ -26,7 +26,7 @@ from gripper_driver.calibration import RawSample
 
 @dataclass(frozen=True)
 class FaultConfig:
-    stale_timeout_s: float = 0.1
+    stale_timeout_s: float = 0.2
     frozen_samples: int = 50
     recovery_s: float = 0.5
     counts_max: int = 1023

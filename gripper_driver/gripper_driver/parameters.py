@@ -59,6 +59,9 @@ class DeclaredParameters:
             self._specs.update(description_specs)
         for spec in node_specs:
             self._specs[spec.name] = spec
+            if spec.read_only:
+                self._read_only.add(spec.name)
+        self._description_names = set(load_specs()) if include_description else set()
         self._declare()
         node.add_on_set_parameters_callback(self._check_change)
         node.add_post_set_parameters_callback(self._accept_change)
@@ -95,10 +98,12 @@ class DeclaredParameters:
             if spec is None:
                 continue
             if parameter.name in self._read_only:
+                what = 'part of the gripper description' if parameter.name in \
+                    self._description_names else 'fixed after start-up'
                 return SetParametersResult(
                     successful=False,
-                    reason=f'{parameter.name} is part of the gripper description and read-only '
-                           'at run time; set it in a params file at start-up')
+                    reason=f'{parameter.name} is {what} and read-only at run time; set it in a '
+                           'params file at start-up')
             value = parameter.value
             if isinstance(spec.default, float) and isinstance(value, int) and \
                     not isinstance(value, bool):
@@ -130,4 +135,4 @@ class DeclaredParameters:
     def description(self) -> GripperDescription:
         """The gripper description with this node's parameter overrides applied."""
         return GripperDescription.from_values(
-            {name: self.values[name] for name in self._read_only})
+            {name: self.values[name] for name in self._description_names})

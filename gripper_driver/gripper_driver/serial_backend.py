@@ -41,6 +41,8 @@ class SerialBackend(Backend):
         self._detail = 'not opened'
         self._sequence = 0
         self._reconnects = 0
+        self._dropped_commands = 0
+        self._write_failed = False
 
     def open(self) -> None:
         try:
@@ -53,7 +55,9 @@ class SerialBackend(Backend):
         self._thread.start()
 
     def _connect(self) -> None:
-        port = serial.Serial(self._port_name, self._baud, timeout=0.02, write_timeout=0.05)
+        # write_timeout=0: never block the control loop; a command the device has no room
+        # for is dropped (the next cycle sends a fresh one).
+        port = serial.Serial(self._port_name, self._baud, timeout=0.02, write_timeout=0)
         port.reset_input_buffer()
         with self._lock:
             self._port = port
@@ -82,9 +86,13 @@ class SerialBackend(Backend):
                 except (OSError, serial.SerialException) as error:
                     self._detail = f'{self._port_name}: reconnecting ({error})'
                 continue
+            if self._write_failed:
+                self._write_failed = False
+                self._disconnect('write failed')
+                continue
             try:
                 data = port.read(max(1, port.in_waiting or 1))
-            except (OSError, serial.SerialException, TypeError) as error:
+            except (OSError, serial.SerialException) as error:
                 self._disconnect(f'read failed ({error})')
                 continue
             if not data:
@@ -101,7 +109,7 @@ class SerialBackend(Backend):
             self.apply_voltage(0.0)
         self._stop.set()
         if self._thread is not None:
-            self._thread.join(timeout=2.0)
+            self._thread.join(timeout=2.0)   # the reader owns the port: stop it, then close
         self._disconnect('closed')
 
     def poll(self, now_s: float) -> list[RawSample]:
@@ -111,14 +119,19 @@ class SerialBackend(Backend):
         return samples
 
     def apply_voltage(self, voltage_v: float) -> None:
+        """Send a COMMAND frame; a full output buffer drops it (counted), a failed port is
+        left to the reader thread to close and reopen."""
         port = self._port
         if port is None:
             return
         self._sequence += 1
         try:
             port.write(encode_command(self._sequence, voltage_v))
-        except (OSError, serial.SerialException, serial.SerialTimeoutException) as error:
-            self._disconnect(f'write failed ({error})')
+        except serial.SerialTimeoutException:
+            self._dropped_commands += 1
+        except (OSError, serial.SerialException) as error:
+            self._detail = f'{self._port_name}: write failed ({error})'
+            self._write_failed = True
 
     def link_state(self) -> LinkState:
         counters = self._parser.counters
@@ -126,4 +139,5 @@ class SerialBackend(Backend):
             connected=self._port is not None, detail=self._detail,
             counters={'frames': counters.frames, 'garbage_bytes': counters.garbage_bytes,
                       'bad_checksum': counters.bad_checksum, 'bad_length': counters.bad_length,
-                      'unknown_type': counters.unknown_type, 'reconnects': self._reconnects})
+                      'unknown_type': counters.unknown_type, 'reconnects': self._reconnects,
+                      'dropped_commands': self._dropped_commands})

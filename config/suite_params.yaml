@@ -1,0 +1,23 @@
+# ROS parameters of the suite's nodes (``--ros-args --params-file``; ``gripper up --params``).
+# The gripper's physical constants live in config/gripper.yaml (every node declares them);
+# override any of them here under the same names, e.g. ``motor.max_voltage_v: 20.0``.
+/**:
+  ros__parameters:
+    motor.max_voltage_v: 24.0
+
+/**/gripper_driver:
+  ros__parameters:
+    rate_hz: 500.0
+    command_timeout_s: 0.2
+    slew_rate_v_per_s: 2400.0
+
+/**/contact_estimator:
+  ros__parameters:
+    method: model
+
+/**/gripper_controller:
+  ros__parameters:
+    max_force_n: 40.0
+    low_force_n: 5.0
+    medium_force_n: 12.0
+    high_force_n: 25.0

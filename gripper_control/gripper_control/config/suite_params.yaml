@@ -1,0 +1,1 @@
+../../../config/suite_params.yaml
