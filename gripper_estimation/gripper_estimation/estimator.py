@@ -1,10 +1,13 @@
 """ContactEstimator: the combining core behind the contact_estimator node (ROS-free).
 
 Per sample: validate the eight strains (NaN/inf, saturated, stuck gauge), subtract the tare
-offsets, average over a short window at the sensor rate, detect contact per finger on F_z
+offsets, average over two windows at the sensor rate, detect contact per finger on F_z
 (eq. 4.45) with hysteresis, then estimate by ``method``:
 
-- "model": both fingers touching, the full inverse of eqs 4.34-4.44 (:mod:`inverse`);
+- "model": both fingers touching, :class:`inverse.ContactSolver`: the full inverse of
+  eqs 4.34-4.44 when the tangential force is significant (Mahalanobis distance of the ML F_t
+  from zero above ``tangential_significance_k``), otherwise the MAP estimate under the
+  tangential prior N(0, ``tangential_prior_sigma_n``^2), which is far better conditioned in d_y;
 - "decoupled": eqs 4.45 and 5.49-5.51 per finger, F_x = F_y = 0 assumed (:mod:`single_finger`);
 - "nn": the trained one-hidden-layer network (:mod:`neural`).
 
@@ -12,6 +15,14 @@ One finger touching: that finger's F_z (eq. 4.45) and, under the assumption F_x 
 its location, marked ``location_valid=False`` and ``location_assumed=True``. The grasp is
 classified by :mod:`grasp`; zero drift is tracked out of contact by :mod:`tare`.
 Locations are reported face-centred: x = d_x, y = d_y - face_centre_y_m.
+
+Two windows (moving averages of the raw strains). The holding force, contact detection and
+the validity residual use the short one (``filter_samples``, responsive). The contact
+location and the tangential force use the long one (``location_filter_samples``), restarted
+whenever a finger's contact state changes: at a fixed contact point the strains are linear in
+the force (eqs 4.34-4.44), so averaging them while the force changes still gives that point
+exactly; only a contact that moves is smeared over the window. All stddevs are those of the
+averaged strains (sigma / sqrt(samples in the window)).
 """
 
 from __future__ import annotations
@@ -27,7 +38,7 @@ from gripper_driver.description import GripperDescription
 from gripper_estimation.beam import BeamSections, finger2_force, finger_holding_forces_n
 from gripper_estimation.contact_detection import ContactDetectionConfig, ContactDetector
 from gripper_estimation.grasp import FingerContactView, GraspClass, GraspConfig, classify_grasp
-from gripper_estimation.inverse import FaceExtent, full_inverse
+from gripper_estimation.inverse import ContactSolver, FaceExtent
 from gripper_estimation.neural import DEFAULT_MODEL_FILE, OneHiddenLayerNetwork
 from gripper_estimation.single_finger import single_finger_estimate
 from gripper_estimation.tare import TareConfig, ZeroTracker
@@ -53,7 +64,13 @@ class ContactEstimatorConfig:
     """Everything the estimator needs; units in the names.
 
     ``strain_sigma``: gauge noise per sample (strain; the simulator's default is 0.2e-6);
-    ``filter_samples``: moving-average window at the sensor rate (1 = no filtering);
+    ``filter_samples``: moving-average window at the sensor rate for the holding force and
+    contact detection (1 = no filtering); ``location_filter_samples``: the longer window for
+    the location and tangential force (restarted at every contact change; 250 = 0.5 s at
+    500 Hz); ``tangential_prior_sigma_n``: sigma of the gaussian prior on F_x, F_y of method
+    "model" (small: proper grasps dominate; inf = no prior, the plain full inverse);
+    ``tangential_significance_k``: the ML tangential force counts as present (tilt check, full
+    inverse reported) when its Mahalanobis distance from zero exceeds this;
     ``location_min_force_n`` / ``location_max_stddev_m``: below / above them a location is
     reported but not valid; ``model_file``: network for method "nn".
     """
@@ -61,6 +78,9 @@ class ContactEstimatorConfig:
     method: str = 'model'
     strain_sigma: float = 0.2e-6
     filter_samples: int = 10
+    location_filter_samples: int = 250
+    tangential_prior_sigma_n: float = 0.05
+    tangential_significance_k: float = 4.0
     contact: ContactDetectionConfig = field(default_factory=ContactDetectionConfig)
     grasp: GraspConfig = field(default_factory=GraspConfig)
     tare: TareConfig = field(default_factory=TareConfig)
@@ -77,6 +97,15 @@ class ContactEstimatorConfig:
             return f'strain_sigma={self.strain_sigma} must be > 0'
         if self.filter_samples < 1:
             return f'filter_samples={self.filter_samples} must be >= 1'
+        if self.location_filter_samples < 1:
+            return f'location_filter_samples={self.location_filter_samples} must be >= 1'
+        if not (self.tangential_prior_sigma_n > 0.0):
+            return (f'tangential_prior_sigma_n={self.tangential_prior_sigma_n} must be > 0 '
+                    '(inf: no prior)')
+        if not (math.isfinite(self.tangential_significance_k)
+                and self.tangential_significance_k > 0.0):
+            return (f'tangential_significance_k={self.tangential_significance_k} must be '
+                    'finite and > 0')
         if self.validity.stuck_samples < 2:
             return f'validity.stuck_samples={self.validity.stuck_samples} must be >= 2'
         for part in (self.contact, self.grasp, self.tare):
@@ -169,11 +198,25 @@ class ContactEstimator:
             if self.config.method == 'nn'
             else None
         )
+        self.solver = ContactSolver(
+            self.sections,
+            self.config.strain_sigma,
+            self.config.tangential_prior_sigma_n,
+            self.config.tangential_significance_k,
+        )
+        fz_var = self.solver.front_covariance[0][0]
+        self._holding_unit_sd = math.sqrt(fz_var)
+        # sd of one finger's eq. 4.45 per sample, and of the two fingers' difference
+        k = self.sections.bending_n_m / self.sections.d12_m
+        self._finger_fz_unit_sd = k * math.sqrt(2.0) * self.config.strain_sigma
         self.detector = ContactDetector(self.config.contact)
         self.zero = ZeroTracker(self.config.tare)
         self._window: deque[np.ndarray] = deque(maxlen=self.config.filter_samples)
         self._window_sum = np.zeros(STRAIN_CHANNELS)
         self._window_updates = 0
+        self._long: deque[np.ndarray] = deque(maxlen=self.config.location_filter_samples)
+        self._long_sum = np.zeros(STRAIN_CHANNELS)
+        self._long_contact: tuple[bool, bool] = (False, False)
         self._previous: np.ndarray | None = None
         self._same_count = np.zeros(STRAIN_CHANNELS, dtype=int)
         self._last_result: ContactResult | None = None
@@ -230,24 +273,39 @@ class ContactEstimator:
         if reason:
             return self._invalid(stamp_s, reason)
         self.zero.record(raw)
-        if len(self._window) == self._window.maxlen:
-            self._window_sum -= self._window[0]
-        self._window.append(raw)
+        window = self._window
+        if len(window) == window.maxlen:
+            self._window_sum -= window[0]
+        window.append(raw)
         self._window_sum += raw
         self._window_updates += 1
         if self._window_updates >= 1000:  # re-sum now and then against rounding drift
-            self._window_sum = np.sum(self._window, axis=0)
+            self._window_sum = np.sum(window, axis=0)
+            self._long_sum = np.sum(self._long, axis=0) if self._long else np.zeros(8)
             self._window_updates = 0
-        mean_raw = self._window_sum / len(self._window)
+        mean_raw = self._window_sum / len(window)
         eps = mean_raw - self.zero.offsets
-        sigma = self.config.strain_sigma / math.sqrt(len(self._window))
         fz = finger_holding_forces_n(self.sections, eps)
         contact = self.detector.update(fz)
-        self.zero.track(stamp_s, mean_raw, any(contact))
-        if all(contact):
-            result = self._both(stamp_s, eps, sigma, opening_m)
+        self.zero.track(stamp_s, mean_raw, contact[0] or contact[1])
+        if contact != self._long_contact:
+            self._long.clear()
+            self._long_sum = np.zeros(STRAIN_CHANNELS)
+            self._long_contact = contact
+        long = self._long
+        if contact[0] or contact[1]:
+            if len(long) == long.maxlen:
+                self._long_sum -= long[0]
+            long.append(raw)
+            self._long_sum += raw
+            eps_long = self._long_sum / len(long) - self.zero.offsets
         else:
-            result = self._at_most_one(stamp_s, eps, sigma, contact, fz, opening_m)
+            eps_long = eps
+        windows = (eps, len(window), eps_long, max(len(long), 1))
+        if contact[0] and contact[1]:
+            result = self._both(stamp_s, windows, opening_m)
+        else:
+            result = self._at_most_one(stamp_s, windows, contact, fz, opening_m)
         self._last_result = result
         return result
 
@@ -257,6 +315,8 @@ class ContactEstimator:
         if ok:
             self._window.clear()
             self._window_sum = np.zeros(STRAIN_CHANNELS)
+            self._long.clear()
+            self._long_sum = np.zeros(STRAIN_CHANNELS)
         return ok, message
 
     def diagnostics(self) -> EstimatorDiagnostics:
@@ -277,9 +337,11 @@ class ContactEstimator:
         return np.array([location_dxdy[0], location_dxdy[1] - self.face.centre_y_m])
 
     def _location_ok(self, fz: float, stddev_m) -> bool:
+        limit = self.config.location_max_stddev_m
         return bool(
             fz >= self.config.location_min_force_n
-            and np.all(np.asarray(stddev_m) <= self.config.location_max_stddev_m)
+            and stddev_m[0] <= limit
+            and stddev_m[1] <= limit
         )
 
     def _invalid(self, stamp_s: float, reason: str) -> ContactResult:
@@ -303,19 +365,22 @@ class ContactEstimator:
             math.nan,
         )
 
-    def _at_most_one(self, stamp_s, eps, sigma, contact, fz, opening_m) -> ContactResult:
+    def _at_most_one(self, stamp_s, windows, contact, fz, opening_m) -> ContactResult:
+        eps, n_short, eps_long, n_long = windows
+        sigma = self.config.strain_sigma / math.sqrt(n_short)
+        sigma_long = self.config.strain_sigma / math.sqrt(n_long)
         fingers, residual, holding, holding_sd = [], 0.0, 0.0, 0.0
-        fz_sd = self.sections.bending_n_m / self.sections.d12_m * math.sqrt(2.0) * sigma
+        fz_sd = self._finger_fz_unit_sd / math.sqrt(n_short)
         for i in range(2):
             if contact[i]:
-                estimate = single_finger_estimate(self.sections, eps, i, sigma)
-                holding, holding_sd = estimate.force_z_n, estimate.force_z_stddev_n
-                residual = estimate.normalised_residual
+                estimate = single_finger_estimate(self.sections, eps_long, i, sigma_long)
+                holding, holding_sd = float(fz[i]), fz_sd
+                residual = float(single_finger_estimate(self.sections, eps, i, sigma).chi2)
                 fingers.append(
                     _finger(
                         True,
-                        [0.0, 0.0, estimate.force_z_n],
-                        [math.inf, math.inf, estimate.force_z_stddev_n],
+                        [0.0, 0.0, holding],
+                        [math.inf, math.inf, fz_sd],
                         self._face_location(estimate.location_m),
                         estimate.location_stddev_m,
                         False,
@@ -334,6 +399,7 @@ class ContactEstimator:
                         False,
                     )
                 )
+        self._mismatch_n = float(fz[0] - fz[1])
         return self._finish(
             stamp_s,
             tuple(fingers),
@@ -344,43 +410,71 @@ class ContactEstimator:
             model_name='single-finger model (F_x = F_y = 0 assumed)',
         )
 
-    def _both(self, stamp_s, eps, sigma, opening_m) -> ContactResult:
+    def _model(self, eps, n_short, eps_long, n_long):
+        """Method "model": holding force from the short window, the rest from the long one."""
+        solver = self.solver
+        fz, _, _, chi2, f1, f2 = solver.front_fit(eps.tolist(), 1.0 / n_short)
+        self._mismatch_n = f1 - f2
+        holding_sd = self._holding_unit_sd / math.sqrt(n_short)
+        long = eps_long.tolist()
+        if solver.front_fit(long, 1.0)[0] <= 0.0:  # a window just restarted on a noisy sample
+            locations = (np.zeros(2), np.zeros(2) + self.face.centre_y_m)
+            return ([0.0, 0.0, fz], [math.inf, math.inf, holding_sd], locations,
+                    (np.full(2, np.inf),) * 2, chi2, False, False)
+        sol = solver.solve(long, 1.0 / n_long)
+        fx, fy, _, dx1, dy1, dx2, dy2 = sol.theta
+        sd = sol.stddev
+        return (
+            [fx, fy, fz],
+            [sd[0], sd[1], holding_sd],
+            ((dx1, dy1), (dx2, dy2)),
+            ((sd[3], sd[4]), (sd[5], sd[6])),
+            chi2,
+            True,
+            bool(sol.significant),
+        )
+
+    def _both(self, stamp_s, windows, opening_m) -> ContactResult:
+        eps, n_short, eps_long, n_long = windows
         method = self.config.method
+        sigma = self.config.strain_sigma / math.sqrt(n_short)
+        sigma_long = self.config.strain_sigma / math.sqrt(n_long)
+        significant = None
         if method == 'model':
-            est = full_inverse(self.sections, eps, sigma, self.face)
-            sd = est.stddev
-            force1, fz = est.force_n, float(est.force_n[2])
-            force_sd = sd[0:3]
-            locations = (est.theta[3:5], est.theta[5:7])
-            location_sds = (sd[3:5], sd[5:7])
-            residual = float(est.normalised_residual)
-            self._mismatch_n = float(est.force_z_mismatch_n)
-            tangential_valid = True
-            holding_sd = float(sd[2])
+            (force1, force_sd, locations, location_sds, residual, tangential_valid,
+             significant) = self._model(eps, n_short, eps_long, n_long)
+            fz, holding_sd = force1[2], force_sd[2]
         elif method == 'decoupled':
-            ests = [single_finger_estimate(self.sections, eps, i, sigma) for i in range(2)]
-            fz = 0.5 * (ests[0].force_z_n + ests[1].force_z_n)
-            holding_sd = 0.5 * math.hypot(ests[0].force_z_stddev_n, ests[1].force_z_stddev_n)
+            ests = [single_finger_estimate(self.sections, eps_long, i, sigma_long)
+                    for i in range(2)]
+            pair = finger_holding_forces_n(self.sections, eps)
+            fz = 0.5 * float(pair[0] + pair[1])
+            holding_sd = 0.5 * math.sqrt(2.0) * self._finger_fz_unit_sd / math.sqrt(n_short)
             force1 = np.array([0.0, 0.0, fz])
             force_sd = np.array([math.inf, math.inf, holding_sd])
             locations = (ests[0].location_m, ests[1].location_m)
             location_sds = (ests[0].location_stddev_m, ests[1].location_stddev_m)
-            residual = 0.5 * (ests[0].chi2 + ests[1].chi2)
-            self._mismatch_n = ests[0].force_z_n - ests[1].force_z_n
+            side = eps[[3, 7]] / sigma  # eq. 4.43 reads zero under F_x = F_y = 0
+            residual = 0.5 * float(side @ side)
+            self._mismatch_n = float(pair[0] - pair[1])
             tangential_valid = False
         else:
-            theta = self.network.predict(eps)
-            jacobian = self.network.jacobian(eps)
-            sd = sigma * np.sqrt(np.sum(jacobian * jacobian, axis=1))
-            force1, fz = theta[0:3], float(theta[2])
-            force_sd, holding_sd = sd[0:3], float(sd[2])
+            theta = self.network.predict(eps_long)
+            jacobian = self.network.jacobian(eps_long)
+            sd = sigma_long * np.sqrt(np.sum(jacobian * jacobian, axis=1))
+            fz = float(self.network.predict(eps)[2])
+            jacobian_z = self.network.jacobian(eps)[2]
+            holding_sd = float(sigma * np.sqrt(np.sum(jacobian_z * jacobian_z)))
+            force1 = np.array([theta[0], theta[1], fz])
+            force_sd = np.array([sd[0], sd[1], holding_sd])
             locations = (theta[3:5], theta[5:7])
             location_sds = (sd[3:5], sd[5:7])
             residual = 0.0  # the network has no residual; its sd covers noise, not model error
             pair = finger_holding_forces_n(self.sections, eps)
             self._mismatch_n = float(pair[0] - pair[1])
             tangential_valid = True
-        forces = (np.asarray(force1, dtype=float), finger2_force(force1))
+        force1 = np.asarray(force1, dtype=float)
+        forces = (force1, finger2_force(force1))
         fingers = tuple(
             _finger(
                 True,
@@ -398,15 +492,30 @@ class ContactEstimator:
             'decoupled': 'decoupled model (F_x = F_y = 0)',
             'nn': 'network',
         }
-        return self._finish(stamp_s, fingers, fz, holding_sd, residual, opening_m, names[method])
+        return self._finish(
+            stamp_s, fingers, fz, holding_sd, residual, opening_m, names[method], significant
+        )
 
     def _finish(
-        self, stamp_s, fingers, holding, holding_sd, residual, opening_m, model_name
+        self,
+        stamp_s,
+        fingers,
+        holding,
+        holding_sd,
+        residual,
+        opening_m,
+        model_name,
+        tangential_significant: bool | None = None,
     ) -> ContactResult:
         self._residual = float(residual)
         views = tuple(
             FingerContactView(
-                f.in_contact, f.force_n, f.location_m, f.location_valid, f.tangential_valid
+                f.in_contact,
+                f.force_n,
+                f.location_m,
+                f.location_valid,
+                f.tangential_valid,
+                tangential_significant,
             )
             for f in fingers
         )

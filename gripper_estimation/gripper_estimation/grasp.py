@@ -30,7 +30,8 @@ class GraspConfig:
 
     ``edge_margin_m``: a contact closer than this to a face edge is improper;
     ``tangential_fraction``: |(F_x, F_y)| above this fraction of F_z (and above
-    ``min_tangential_n``) means a tilted object; ``min_holding_force_n``: below it the grasp
+    ``min_tangential_n``) means a tilted object, provided the estimator found the tangential
+    force significant (:class:`FingerContactView`); ``min_holding_force_n``: below it the grasp
     is not secure; ``object_width_m`` with ``opening_tolerance_m``: optional opening check.
     """
 
@@ -57,13 +58,20 @@ class GraspConfig:
 
 @dataclass(frozen=True)
 class FingerContactView:
-    """What the grasp check needs of one finger. ``location_m`` is (x, y), (0, 0) = face centre."""
+    """What the grasp check needs of one finger. ``location_m`` is (x, y), (0, 0) = face centre.
+
+    ``tangential_significant``: the estimator's significance test on the tangential force
+    (its ML estimate differs from zero by more than k of its own standard deviations); False
+    means any reported tangential force is within the noise and the object is not tilted;
+    None: no test, the magnitude alone decides.
+    """
 
     in_contact: bool
     force_n: np.ndarray
     location_m: np.ndarray
     location_valid: bool
     tangential_valid: bool
+    tangential_significant: bool | None = None
 
 
 def edge_report(face: FaceExtent, location_m) -> tuple[float, str]:
@@ -114,7 +122,7 @@ def classify_grasp(
                 f'finger {i + 1} contact {distance_m * 1e3:.0f} mm from the {edge} edge'
             )
     force = fingers[0].force_n
-    if fingers[0].tangential_valid:
+    if fingers[0].tangential_valid and fingers[0].tangential_significant is not False:
         tangential_n = float(math.hypot(force[0], force[1]))
         limit_n = max(config.tangential_fraction * holding_force_n, config.min_tangential_n)
         if tangential_n > limit_n:

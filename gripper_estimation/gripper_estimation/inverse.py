@@ -419,7 +419,6 @@ class ContactSolver:
         fx = _select(significant, fx_ml, fx)
         fy = _select(significant, fy_ml, fy)
         cxx = _select(significant, ml_xx, map_xx)
-        cxy = _select(significant, ml_xy, map_xy)
         cyy = _select(significant, ml_yy, map_yy)
         gain = tuple(_select(significant, a, b) for a, b in zip(
             (i11, i12, i21, i22), map_gain, strict=True))
@@ -450,6 +449,8 @@ class ContactSolver:
         var_dx2 = (gz * gz * czz + gm * gm * c22 + gx * gx * cxx + g3 * g3 * v7 + 2.0 * (
             gz * gm * cz2 + gz * gx * cross_x[0] + gm * gx * cross_x[2]))
         stddev = tuple(_sqrt(abs(v)) for v in (cxx, cyy, czz, var_dx1, var_dy1, var_dx2, var_dy2))
+        if not isinstance(fz, float):
+            stddev = tuple(np.broadcast_to(v, np.shape(fz)) for v in stddev)
         return ContactSolution(
             theta=theta,
             stddev=stddev,
@@ -524,7 +525,7 @@ def gauss_newton_step(sections: BeamSections, strain, theta, strain_sigma) -> np
     jw = jacobian / sigma[:, None]
     rw = (np.asarray(strain, dtype=float) - predicted) / sigma
     jt = np.swapaxes(jw, -1, -2)
-    step = np.linalg.solve(jt @ jw, (jt @ rw[..., None]))[..., 0]
+    step = (np.linalg.pinv(jt @ jw) @ (jt @ rw[..., None]))[..., 0]  # pinv: degenerate rows
     return np.asarray(theta, dtype=float) + step
 
 

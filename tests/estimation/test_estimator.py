@@ -150,3 +150,31 @@ def test_missing_model_file_named(tmp_path):
 
     with pytest.raises(ModelFileError, match='nothing.npz'):
         ContactEstimator(ContactEstimatorConfig(method='nn', model_file=tmp_path / 'nothing.npz'))
+
+
+def test_insignificant_tangential_is_not_a_tilt(sections, rng):
+    """A proper grasp at low force: the noisy F_y must not be called a tilt (significance)."""
+    estimator = ContactEstimator()
+    result = run(estimator, strains(sections, (0.0, 0.0, 2.0)), rng, count=300)
+    assert result.grasp == GraspClass.PROPER, result.grasp_detail
+    finger = result.fingers[0]
+    assert finger.location_valid
+    assert np.all(np.abs(finger.location_m) <= 4.0 * finger.location_stddev_m + 1e-4)
+
+
+def test_long_window_restarts_at_contact_and_sharpens_location(sections, rng):
+    estimator = ContactEstimator()
+    run(estimator, np.zeros(8), rng, count=20)
+    early = run(estimator, strains(sections), rng, count=5, start_s=1.0).fingers[0]
+    late = run(estimator, strains(sections), rng, count=300, start_s=1.1).fingers[0]
+    assert late.location_stddev_m[1] < 0.3 * early.location_stddev_m[1]
+
+
+@pytest.mark.parametrize('field, value', [('location_filter_samples', 0),
+                                          ('tangential_prior_sigma_n', 0.0),
+                                          ('tangential_significance_k', -1.0)])
+def test_new_config_bounds_refused(field, value):
+    from dataclasses import replace
+
+    with pytest.raises(ValueError, match=field):
+        ContactEstimator(replace(ContactEstimatorConfig(), **{field: value}))

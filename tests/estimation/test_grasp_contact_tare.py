@@ -94,3 +94,10 @@ def test_drift_tracking_is_slow_and_rate_limited():
     for stamp in stamps[-100:] + 20.0:
         tracker.track(stamp, reading * 5.0, any_contact=True)
     np.testing.assert_array_equal(tracker.offsets, frozen)
+
+
+def test_tilt_needs_significance(face):
+    tilted = view(force=(3.1, 0.0, 10.0))
+    noisy = FingerContactView(True, np.array([3.1, 0.0, 10.0]), np.zeros(2), True, True, False)
+    assert classify_grasp((tilted, tilted), face, GraspConfig(), 10.0)[0] == GraspClass.IMPROPER
+    assert classify_grasp((noisy, noisy), face, GraspConfig(), 10.0)[0] == GraspClass.PROPER

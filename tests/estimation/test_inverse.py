@@ -130,3 +130,75 @@ def test_single_finger_sees_its_holding_force_and_flags_tangential(sections):
     tilted_estimate = single_finger_estimate(sections, tilted, 0, 1e-7)
     assert tilted_estimate.force_z_n == pytest.approx(6.0)
     assert tilted_estimate.normalised_residual > 100.0
+
+
+# ContactSolver: the fast ML / MAP inverse behind method "model" ------------------------------
+
+from gripper_estimation.inverse import ContactSolver  # noqa: E402
+
+
+@pytest.mark.parametrize('force, loc1, loc2', CASES)
+def test_solver_ml_is_exact_and_its_stddev_is_the_forward_models(sections, face, force, loc1,
+                                                                  loc2):
+    theta = contacts_to_parameters(force, [loc1, loc2])
+    strain = model_strains(sections, theta)
+    solution = ContactSolver(sections, 1e-7).solve(strain.tolist())  # no prior: plain ML
+    np.testing.assert_allclose(solution.theta, theta, atol=1e-9)
+    reference = full_inverse(sections, strain, 1e-7, face).stddev  # (J' W J)^-1, beam.py
+    np.testing.assert_allclose(solution.stddev, reference, rtol=1e-6)
+    batched = ContactSolver(sections, 1e-7).solve(np.tile(strain, (3, 1)))
+    np.testing.assert_allclose(np.stack(batched.theta, -1)[1], theta, atol=1e-9)
+
+
+def test_map_matches_the_numerical_posterior(sections):
+    """MAP with prior F_x, F_y ~ N(0, p^2): optimum and covariance of the same objective."""
+    theta = contacts_to_parameters((0.05, 0.1, 6.0), [(0.001, 0.022), (-0.002, 0.028)])
+    sigma, prior = 1e-7, 0.1
+    noisy = model_strains(sections, theta) + np.random.default_rng(3).normal(0.0, sigma, 8)
+    solution = ContactSolver(sections, sigma, prior, significance_k=1e9).solve(noisy.tolist())
+    estimate = np.array(solution.theta)
+    fit = scipy.optimize.least_squares(
+        lambda t: np.concatenate([(noisy - model_strains(sections, t)) / sigma, t[:2] / prior]),
+        estimate,
+        x_scale=[1, 1, 1, 1e-3, 1e-3, 1e-3, 1e-3],
+        xtol=1e-15, ftol=1e-15, gtol=1e-15,
+    )
+    _, jacobian = model_strains_and_jacobian(sections, fit.x)
+    posterior = np.linalg.inv(
+        jacobian.T @ jacobian / sigma**2 + np.diag([1 / prior**2] * 2 + [0.0] * 5))
+    sd = np.sqrt(np.diag(posterior))
+    np.testing.assert_array_less(np.abs(estimate - fit.x), 0.05 * sd)
+    np.testing.assert_allclose(solution.stddev, sd, rtol=0.02)
+
+
+def test_prior_sharpens_location_of_proper_grasps(sections):
+    theta = contacts_to_parameters((0.0, 0.0, 3.0), [(0.0, 0.025), (0.0, 0.025)])
+    strain = model_strains(sections, theta).tolist()
+    plain = ContactSolver(sections, 1e-7).solve(strain).stddev
+    with_prior = ContactSolver(sections, 1e-7, 0.05).solve(strain).stddev
+    assert with_prior[4] < 0.3 * plain[4] and with_prior[1] <= 0.05  # d_y1, F_y
+
+
+@pytest.mark.parametrize('force, expected', [((0.0, 0.0, 8.0), False), ((1.5, 1.5, 8.0), True),
+                                             ((0.0, 2.0, 8.0), True)])
+def test_significance_test_and_ml_when_significant(sections, force, expected):
+    theta = contacts_to_parameters(force, [(0.001, 0.027), (-0.001, 0.022)])
+    rng = np.random.default_rng(11)
+    sigma = 2e-7 / np.sqrt(250)  # the estimator's long window
+    noisy = model_strains(sections, theta) + rng.normal(0.0, sigma, 8)
+    solution = ContactSolver(sections, sigma, 0.05, 4.0).solve(noisy.tolist())
+    assert bool(solution.significant) == expected, solution.significance
+    if expected:  # the ML estimate is reported, unbiased by the prior
+        np.testing.assert_allclose(solution.theta[:2], force[:2],
+                                   atol=4 * max(solution.stddev[:2]))
+
+
+def test_map_errors_inside_reported_uncertainty_on_proper_grasps(sections):
+    rng = np.random.default_rng(8)
+    theta = contacts_to_parameters((0.0, 0.0, 4.0), [(0.001, 0.03), (-0.002, 0.02)])
+    sigma = 2e-7 / np.sqrt(250)
+    noisy = model_strains(sections, theta) + rng.normal(0.0, sigma, (500, 8))
+    solution = ContactSolver(sections, sigma, 0.05, 4.0).solve(noisy)
+    z = np.abs(np.stack(solution.theta, -1) - theta) / np.stack(solution.stddev, -1)
+    assert np.all(np.mean(z <= 2.0, axis=0) > 0.92)
+    assert np.mean(solution.significant) < 0.01
