@@ -43,6 +43,20 @@ def ros():
     client.close()
 
 
+@pytest.fixture(autouse=True)
+def safety_monitor(request: pytest.FixtureRequest):
+    """Every system test runs under the safety invariants (support/safety_monitor.py) on the
+    root namespace; a test that brings up another namespace adds it with ``.watch(ns)``."""
+    if request.node.get_closest_marker('system') is None:
+        yield None
+        return
+    from support.safety_monitor import SafetyMonitor
+    monitor = SafetyMonitor(request.getfixturevalue('ros'))
+    monitor.watch('')
+    yield monitor
+    monitor.check()
+
+
 @pytest.fixture
 def launch(request: pytest.FixtureRequest, tmp_path: pathlib.Path):
     """Start an installed executable: ``launch('driver', '--ros-args', ...)`` -> ManagedProcess."""

@@ -1,0 +1,147 @@
+"""Conversions between the contact_estimator's messages and the ROS-free estimator core.
+
+No node, no spinning: these functions turn a ``gripper_msgs/SensorReadings`` into the arrays
+:meth:`ContactEstimator.update` takes, and a :class:`ContactResult` into
+``gripper_msgs/ContactEstimate`` and ``geometry_msgs/WrenchStamped`` messages.
+
+Finger frames (one per finger, ``finger1_frame_id`` / ``finger2_frame_id``), origin at the
+centre of the finger face: z normal to the face, pointing from the face into the object (so
+F_z is the holding force); y along the beam, from the face centre towards the tip; x
+completes a right-handed frame. Forces in N, locations in m on the face (z = 0). The wrench
+is the contact force and its moment about the face centre, torque = r x F with
+r = (x, y, 0) the contact location.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from builtin_interfaces.msg import Time as TimeMsg
+from geometry_msgs.msg import WrenchStamped
+from std_msgs.msg import Header
+
+from gripper_driver.calibration import strain_code_limits, strain_codes_from_voltage
+from gripper_driver.description import BridgeParams
+from gripper_estimation.estimator import ContactResult, FingerResult
+from gripper_msgs.msg import ContactEstimate, FingerContact, SensorReadings
+
+
+def stamp_seconds(stamp: TimeMsg) -> float:
+    """A builtin_interfaces/Time as float seconds."""
+    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
+
+
+def saturation_flags(bridge: BridgeParams, bridge_voltage_v) -> np.ndarray:
+    """Per gauge: True where the bridge voltage sits at the strain A/D's limit code."""
+    voltage = np.asarray(bridge_voltage_v, dtype=float).reshape(-1)
+    finite = np.isfinite(voltage)
+    codes = strain_codes_from_voltage(bridge, np.where(finite, voltage, 0.0))
+    code_min, code_max = strain_code_limits(bridge)
+    return finite & ((codes <= code_min) | (codes >= code_max))
+
+
+def sample_inputs(
+    message: SensorReadings, bridge: BridgeParams
+) -> tuple[np.ndarray, float | None, np.ndarray | None]:
+    """(strain, opening_m or None, saturation flags or None) of one sensor sample.
+
+    The strain array is passed on as received: the core validates length and finiteness and
+    says why a sample is unusable. A non-finite opening is dropped (the opening is evidence for
+    the grasp check only); saturation flags need all eight bridge voltages.
+    """
+    strain = np.asarray(message.strain, dtype=float).reshape(-1)
+    opening_m = float(message.opening) if math.isfinite(message.opening) else None
+    voltage = np.asarray(message.bridge_voltage, dtype=float).reshape(-1)
+    saturated = saturation_flags(bridge, voltage) if voltage.shape == (8,) else None
+    return strain, opening_m, saturated
+
+
+def _finger_message(finger: FingerResult) -> FingerContact:
+    message = FingerContact(in_contact=finger.in_contact,
+                            tangential_valid=finger.tangential_valid,
+                            location_valid=finger.location_valid)
+    message.force.x, message.force.y, message.force.z = (float(v) for v in finger.force_n)
+    message.force_stddev.x, message.force_stddev.y, message.force_stddev.z = (
+        float(v) for v in finger.force_stddev_n)
+    message.location.x, message.location.y = (float(v) for v in finger.location_m)
+    message.location_stddev.x, message.location_stddev.y = (
+        float(v) for v in finger.location_stddev_m)
+    return message
+
+
+def estimate_message(result: ContactResult, header: Header) -> ContactEstimate:
+    """The core's result as a ContactEstimate stamped like the sensor sample it is from."""
+    return ContactEstimate(
+        header=Header(stamp=header.stamp, frame_id=header.frame_id),
+        fingers=[_finger_message(f) for f in result.fingers],
+        holding_force=float(result.holding_force_n),
+        holding_force_stddev=float(result.holding_force_stddev_n),
+        grasp=int(result.grasp),
+        grasp_detail=result.grasp_detail,
+        method=result.method,
+        valid=bool(result.valid),
+        invalid_reason=result.invalid_reason,
+        residual=float(result.residual),
+    )
+
+
+def invalid_estimate(header: Header, reason: str, method: str,
+                     previous: ContactEstimate | None) -> ContactEstimate:
+    """An estimate for a sample the core was not given (the driver flagged it faulty).
+
+    Values are NaN; the contact flags and the grasp class are those of the previous estimate,
+    as the core does for readings it refuses.
+    """
+    nan = math.nan
+    fingers = []
+    for i in range(2):
+        finger = FingerContact(
+            in_contact=bool(previous.fingers[i].in_contact) if previous is not None else False)
+        finger.force.x = finger.force.y = finger.force.z = nan
+        finger.force_stddev.x = finger.force_stddev.y = finger.force_stddev.z = nan
+        finger.location.x = finger.location.y = nan
+        finger.location_stddev.x = finger.location_stddev.y = nan
+        fingers.append(finger)
+    return ContactEstimate(
+        header=Header(stamp=header.stamp, frame_id=header.frame_id),
+        fingers=fingers,
+        holding_force=nan,
+        holding_force_stddev=nan,
+        grasp=previous.grasp if previous is not None else ContactEstimate.NO_CONTACT,
+        grasp_detail=f'readings invalid: {reason}',
+        method=method,
+        valid=False,
+        invalid_reason=reason,
+        residual=nan,
+    )
+
+
+def finger_wrench(finger: FingerResult) -> tuple[np.ndarray, np.ndarray]:
+    """(force, torque about the face centre) of one finger; zero out of contact.
+
+    torque = r x F, r = (x, y, 0): (y F_z, -x F_z, x F_y - y F_x). Components the gauges do
+    not determine are reported as 0 by the core and stay 0 here.
+    """
+    if not finger.in_contact:
+        return np.zeros(3), np.zeros(3)
+    force = np.nan_to_num(np.asarray(finger.force_n, dtype=float), nan=0.0, posinf=0.0,
+                          neginf=0.0)
+    location = np.nan_to_num(np.asarray(finger.location_m, dtype=float), nan=0.0, posinf=0.0,
+                             neginf=0.0)
+    r = np.array([location[0], location[1], 0.0])
+    return force, np.cross(r, force)
+
+
+def wrench_messages(result: ContactResult, stamp: TimeMsg,
+                    frame_ids: tuple[str, str]) -> list[WrenchStamped]:
+    """One WrenchStamped per finger, in that finger's frame."""
+    messages = []
+    for finger, frame_id in zip(result.fingers, frame_ids, strict=True):
+        force, torque = finger_wrench(finger)
+        message = WrenchStamped(header=Header(stamp=stamp, frame_id=frame_id))
+        message.wrench.force.x, message.wrench.force.y, message.wrench.force.z = (
+            float(v) for v in force)
+        message.wrench.torque.x, message.wrench.torque.y, message.wrench.torque.z = (
+            float(v) for v in torque)
+        messages.append(message)
+    return messages

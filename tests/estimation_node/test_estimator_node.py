@@ -1,0 +1,432 @@
+"""System tests of the contact_estimator node: real processes over real DDS.
+
+Sensor samples are computed independently of the estimator, from the forward beam model
+(gripper_estimation.beam.gripper_strains) with known forces and locations, and published on
+``sensors`` from the test process at about 400 Hz; the estimator runs as the installed
+``estimator`` executable. Every test uses its own namespace so processes never see each other.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+from builtin_interfaces.msg import Time as TimeMsg
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from std_srvs.srv import Trigger
+
+from gripper_driver.description import GripperDescription
+from gripper_estimation.beam import BeamSections, gripper_strains
+from gripper_msgs.msg import ContactEstimate, SensorReadings
+from support.processes import ManagedProcess, executable, wait_until
+
+pytestmark = pytest.mark.system
+
+DESCRIPTION = GripperDescription.default()
+SECTIONS = BeamSections.from_params(DESCRIPTION.beam)
+CENTRE_Y_M = DESCRIPTION.beam.face_centre_y_m
+NOISE = 0.05e-6  # gauge noise of the published samples, a quarter of the estimator's 0.2e-6
+RATE_HZ = 250.0
+RELIABLE = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
+RNG = np.random.default_rng(20240607)
+
+
+def contact_case(force1, loc1, force2=None, loc2=None, touching=(True, True)):
+    """Forces (own finger frames) and beam locations (d_x, d_y) of both fingers.
+
+    With both fingers on a held object finger 2 sees (F_x, -F_y, F_z) of finger 1 (SPEC §6).
+    """
+    force1 = np.asarray(force1, dtype=float)
+    force2 = np.array([force1[0], -force1[1], force1[2]]) if force2 is None else force2
+    loc2 = loc1 if loc2 is None else loc2
+    forces = np.array([force1 if touching[0] else np.zeros(3),
+                       np.asarray(force2, dtype=float) if touching[1] else np.zeros(3)])
+    return forces, np.array([loc1, loc2], dtype=float), tuple(touching)
+
+
+CASES = {
+    'proper_centred_12N': (contact_case((0.0, 0.0, 12.0), (0.0, CENTRE_Y_M)),
+                           ContactEstimate.PROPER, ''),
+    'off_centre_near_top_edge': (
+        contact_case((0.0, 0.0, 20.0), (0.002, CENTRE_Y_M + 0.014), loc2=(-0.001, 0.030)),
+        ContactEstimate.IMPROPER, 'top edge'),
+    'one_finger': (contact_case((0.0, 0.0, 8.0), (0.0, CENTRE_Y_M), touching=(True, False)),
+                   ContactEstimate.ONE_FINGER, 'only finger 1'),
+    'no_contact': (contact_case((0.0, 0.0, 0.0), (0.0, CENTRE_Y_M), touching=(False, False)),
+                   ContactEstimate.NO_CONTACT, ''),
+    'tilted_object': (contact_case((2.0, 2.5, 14.0), (0.001, 0.027), loc2=(0.0, 0.022)),
+                      ContactEstimate.IMPROPER, 'tilted'),
+}
+
+
+def strains_of(case, offsets=None) -> np.ndarray:
+    forces, locations, _ = case
+    strain = gripper_strains(SECTIONS, forces, locations)
+    return strain if offsets is None else strain + offsets
+
+
+class Stream:
+    """Publishes SensorReadings on one namespace's ``sensors``, each with a unique stamp."""
+
+    def __init__(self, ros, namespace: str) -> None:
+        self.publisher = ros.publisher(SensorReadings, f'{namespace}/sensors',
+                                       qos_profile_sensor_data)
+        self._stamp_ns = time.time_ns()
+        self._sequence = 0
+
+    def wait_matched(self, timeout_s: float = 15.0) -> None:
+        wait_until(lambda: self.publisher.get_subscription_count() > 0, timeout_s,
+                   'the estimator to subscribe to sensors')
+
+    def send(self, strain, count: int, noise: float = NOISE, fault: bool = False,
+             fault_reason: str = '', opening_m: float = 0.04) -> list[int]:
+        """Publish ``count`` samples at RATE_HZ; return their stamps (ns)."""
+        stamps = []
+        period_s = 1.0 / RATE_HZ
+        next_s = time.monotonic()
+        for _ in range(count):
+            self._stamp_ns += int(period_s * 1e9)
+            message = SensorReadings(opening=opening_m, fault=fault, fault_reason=fault_reason,
+                                     sequence=self._sequence)
+            message.header.frame_id = 'gripper'
+            message.header.stamp = TimeMsg(sec=self._stamp_ns // 10**9,
+                                           nanosec=self._stamp_ns % 10**9)
+            sample = np.asarray(strain, dtype=float)
+            if noise > 0.0:
+                sample = sample + RNG.normal(0.0, noise, 8)
+            message.strain = [float(v) for v in sample]
+            self.publisher.publish(message)
+            stamps.append(self._stamp_ns)
+            self._sequence += 1
+            next_s += period_s
+            time.sleep(max(0.0, next_s - time.monotonic()))
+        return stamps
+
+
+def stamp_ns(message) -> int:
+    return message.header.stamp.sec * 10**9 + message.header.stamp.nanosec
+
+
+def estimates_for(collector, stamps, timeout_s: float = 10.0, minimum: int = 1) -> list:
+    """The estimates stamped with ``stamps`` (waits until at least ``minimum`` arrived)."""
+    wanted = set(stamps)
+
+    def found():
+        hits = [m for m in collector.snapshot() if stamp_ns(m) in wanted]
+        return hits if len(hits) >= minimum else None
+    return wait_until(found, timeout_s, f'{minimum} contact estimates of the published samples')
+
+
+def last_estimate_for(collector, stamps, timeout_s: float = 10.0):
+    """The estimate of the last published sample (reliable: it arrives)."""
+    return estimates_for(collector, stamps[-1:], timeout_s)[-1]
+
+
+def within(value, expected, stddev, slack):
+    return abs(value - expected) <= 4.0 * stddev + slack
+
+
+def check_estimate(estimate, case, grasp, detail) -> None:
+    forces, locations, touching = case
+    assert estimate.valid, estimate.invalid_reason
+    assert estimate.grasp == grasp, estimate.grasp_detail
+    assert detail in estimate.grasp_detail
+    assert estimate.method == 'model'
+    for i, finger in enumerate(estimate.fingers):
+        assert finger.in_contact == touching[i], f'finger {i + 1}: {estimate.grasp_detail}'
+        if not touching[i]:
+            continue
+        force, sd = finger.force, finger.force_stddev
+        assert within(force.z, forces[i][2], sd.z, 0.05), (i, force, sd)
+        if all(touching):
+            assert finger.tangential_valid and finger.location_valid, f'finger {i + 1}'
+        if finger.tangential_valid:
+            assert within(force.x, forces[i][0], sd.x, 0.05), (i, force, sd)
+            assert within(force.y, forces[i][1], sd.y, 0.05), (i, force, sd)
+        if finger.location_valid:
+            location, lsd = finger.location, finger.location_stddev
+            assert within(location.x, locations[i][0], lsd.x, 2e-4), (i, location, lsd)
+            assert within(location.y, locations[i][1] - CENTRE_Y_M, lsd.y, 2e-4), (i, location,
+                                                                                 lsd)
+    touching_fz = [forces[i][2] for i in range(2) if touching[i]]
+    if touching_fz:
+        assert within(estimate.holding_force, float(np.mean(touching_fz)),
+                      estimate.holding_force_stddev, 0.05)
+
+
+def start_estimator(launch, ros, namespace: str, *parameters: str):
+    args = ['--ros-args', '-r', f'__ns:={namespace}']
+    for parameter in parameters:
+        args += ['-p', parameter]
+    process = launch('estimator', *args, label=f'estimator{namespace.replace("/", "_")}')
+    ros.wait_ready(process, nodes=[f'{namespace}/contact_estimator'],
+                   topics=[f'{namespace}/contact'], services=[f'{namespace}/tare'])
+    return process
+
+
+@pytest.fixture(autouse=True)
+def drop_test_subscriptions(ros):
+    """Destroy the subscriptions a test made, so later tests' traffic is not slowed by them."""
+    before = set(ros.node.subscriptions)
+    yield
+    for subscription in set(ros.node.subscriptions) - before:
+        ros.node.destroy_subscription(subscription)
+
+
+# A shared estimator for the tests that leave no lasting state behind -------------------------
+SHARED_NS = '/est_shared'
+
+
+@pytest.fixture(scope='module')
+def shared(ros, tmp_path_factory):
+    process = ManagedProcess(
+        'estimator_shared', [executable('estimator'), '--ros-args', '-r', f'__ns:={SHARED_NS}'],
+        log_dir=tmp_path_factory.mktemp('estimator_shared'))
+    try:
+        ros.wait_ready(process, nodes=[f'{SHARED_NS}/contact_estimator'],
+                       topics=[f'{SHARED_NS}/contact'])
+        stream = Stream(ros, SHARED_NS)
+        stream.wait_matched()
+        contact = ros.subscribe(ContactEstimate, f'{SHARED_NS}/contact', RELIABLE)
+        wait_until(lambda: ros.node.count_publishers(f'{SHARED_NS}/contact') > 0, 10.0,
+                   'the contact publisher')
+        yield process, stream, contact
+    finally:
+        process.stop()
+
+
+@pytest.fixture
+def shared_estimator(shared, request):
+    process, stream, contact = shared
+    request.node.gripper_processes = [process]  # its log goes into a failing test's report
+    assert process.alive(), process.log()[-3000:]
+    # Open the gripper between tests: the core averages the location over the whole contact,
+    # so a new contact must start from no contact (a contact that moves is smeared).
+    released = last_estimate_for(contact, stream.send(np.zeros(8), 30))
+    assert not any(f.in_contact for f in released.fingers), released.grasp_detail
+    return stream, contact
+
+
+@pytest.mark.parametrize('name', list(CASES))
+def test_contact_from_forward_model(shared_estimator, name):
+    stream, contact = shared_estimator
+    case, grasp, detail = CASES[name]
+    stamps = stream.send(strains_of(case), 160)
+    estimates = estimates_for(contact, stamps, minimum=40)
+    assert all(e.header.frame_id == 'gripper' for e in estimates)
+    settled = [e for e in estimates if stamp_ns(e) >= stamps[60]]
+    assert settled, 'no estimate of the settled part of the stream'
+    for estimate in settled[-20:]:
+        check_estimate(estimate, case, grasp, detail)
+
+
+def test_invalid_samples_reported_and_recovered(shared_estimator, ros):
+    stream, contact = shared_estimator
+    diagnostics = ros.subscribe(DiagnosticArray, '/diagnostics', RELIABLE)
+    case, grasp, detail = CASES['proper_centred_12N']
+    good = strains_of(case)
+    check_estimate(last_estimate_for(contact, stream.send(good, 80)), case, grasp, detail)
+
+    nan_strain = good.copy()
+    nan_strain[2] = math.nan
+    for estimate in estimates_for(contact, stream.send(nan_strain, 20, noise=0.0), minimum=5):
+        assert not estimate.valid and 'gauge 3 reads nan' in estimate.invalid_reason
+        assert math.isnan(estimate.holding_force)
+    inf_strain = good.copy()
+    inf_strain[6] = math.inf
+    estimate = last_estimate_for(contact, stream.send(inf_strain, 5, noise=0.0))
+    assert not estimate.valid and 'gauge 7' in estimate.invalid_reason
+
+    faulty = stream.send(good, 20, fault=True, fault_reason='link lost: test unplugged')
+    for estimate in estimates_for(contact, faulty, minimum=5):
+        assert not estimate.valid
+        assert 'link lost: test unplugged' in estimate.invalid_reason
+        assert estimate.grasp == grasp  # the last known grasp, as the core does
+
+    check_estimate(last_estimate_for(contact, stream.send(good, 60)), case, grasp, detail)
+
+    name = f'{SHARED_NS}/contact_estimator: estimator'
+
+    def report():
+        for array in reversed(diagnostics.snapshot()):
+            for status in array.status:
+                values = {kv.key: kv.value for kv in status.values}
+                if status.name == name and int(values.get('invalid_count', 0)) >= 10 and \
+                        'link lost' in values.get('last_invalid_reason', ''):
+                    return values
+        return None
+    values = wait_until(report, 5.0, f'a diagnostics status {name!r} counting the invalid data')
+    assert 'link lost' in values['last_invalid_reason']
+    for key in ('input_rate_hz', 'estimate_rate_hz', 'residual', 'tare_state', 'drift_gauge_1',
+                'drift_gauge_8'):
+        assert key in values, key
+
+
+def test_wrench_topics_carry_finger_forces(shared_estimator, ros):
+    stream, contact = shared_estimator
+    wrenches = [ros.subscribe(WrenchStamped, f'{SHARED_NS}/finger{i}/wrench') for i in (1, 2)]
+    wait_until(lambda: all(ros.node.count_publishers(f'{SHARED_NS}/finger{i}/wrench')
+                           for i in (1, 2)), 10.0, 'the wrench publishers')
+    case, grasp, detail = CASES['tilted_object']
+    stamps = stream.send(strains_of(case), 160)
+    estimate = last_estimate_for(contact, stamps)
+    check_estimate(estimate, case, grasp, detail)
+    settled = set(stamps[60:])
+    forces, _, _ = case
+    for i, collector in enumerate(wrenches):
+        message = collector.wait_for(lambda m: stamp_ns(m) in settled, 5.0,
+                                     f'finger{i + 1}/wrench of the stream')
+        assert message.header.frame_id == f'gripper_finger{i + 1}'
+        finger = estimate.fingers[i]
+        force = message.wrench.force
+        for axis, sd in zip('xyz', (finger.force_stddev.x, finger.force_stddev.y,
+                                    finger.force_stddev.z), strict=True):
+            assert within(getattr(force, axis), forces[i]['xyz'.index(axis)], sd, 0.05), axis
+        # torque = r x F about the face centre, r on the face (z = 0)
+        r = np.array([finger.location.x, finger.location.y, 0.0])
+        expected = np.cross(r, [force.x, force.y, force.z])
+        torque = message.wrench.torque
+        np.testing.assert_allclose([torque.x, torque.y, torque.z], expected, atol=0.01)
+        assert torque.x == pytest.approx(finger.location.y * force.z, abs=0.01)
+
+
+# Tests that need an estimator of their own ---------------------------------------------------
+def test_tare_refused_in_contact_accepted_without(launch, ros):
+    namespace = '/est_tare'
+    diagnostics = ros.subscribe(DiagnosticArray, '/diagnostics', RELIABLE)
+    start_estimator(launch, ros, namespace)
+    stream = Stream(ros, namespace)
+    stream.wait_matched()
+    contact = ros.subscribe(ContactEstimate, f'{namespace}/contact', RELIABLE)
+    wait_until(lambda: ros.node.count_publishers(f'{namespace}/contact') > 0, 10.0,
+               'the contact publisher')
+    # Untared gauges: with nothing held each finger reads about 0.4 N of holding force (below
+    # the contact thresholds).
+    offsets = np.array([1.0, 1.25, -0.5, 0.8, -0.6, -0.35, 0.3, 0.2]) * 1e-6
+    case, grasp, detail = CASES['proper_centred_12N']
+    in_contact = last_estimate_for(contact, stream.send(strains_of(case, offsets), 80))
+    assert all(f.in_contact for f in in_contact.fingers)
+
+    reply = ros.call(Trigger, f'{namespace}/tare', Trigger.Request())
+    assert not reply.success
+    assert 'in contact' in reply.message and 'finger' in reply.message, reply.message
+
+    free = strains_of(CASES['no_contact'][0], offsets)
+    released = last_estimate_for(contact, stream.send(free, 320))
+    assert released.grasp == ContactEstimate.NO_CONTACT, released.grasp_detail
+    reply = ros.call(Trigger, f'{namespace}/tare', Trigger.Request())
+    assert reply.success, reply.message
+
+    # After the tare the offsets are gone: the estimate matches the true forces again (an
+    # untared estimate would be 0.4 N off).
+    estimate = last_estimate_for(contact, stream.send(strains_of(case, offsets), 80))
+    check_estimate(estimate, case, grasp, detail)
+    assert estimate.holding_force == pytest.approx(12.0, abs=0.15)
+    name = f'{namespace}/contact_estimator: estimator'
+
+    def tared():
+        for array in reversed(diagnostics.snapshot()):
+            for status in array.status:
+                values = {kv.key: kv.value for kv in status.values}
+                if status.name == name and values.get('tare_state', '').startswith('tared'):
+                    return values
+        return None
+    values = wait_until(tared, 5.0, f'a diagnostics status {name!r} after the tare')
+    measured = [float(values[f'offset_gauge_{i + 1}']) for i in range(8)]
+    np.testing.assert_allclose(measured, offsets, atol=5e-8)
+
+    # A runtime change rebuilds the core; the tare survives it.
+    (result,) = _set_parameters(ros, namespace, residual_limit=30.0)
+    assert result.successful, result.reason
+    estimate = last_estimate_for(contact, stream.send(strains_of(case, offsets), 60))
+    check_estimate(estimate, case, grasp, detail)
+    assert estimate.holding_force == pytest.approx(12.0, abs=0.15)
+
+
+def test_bad_method_at_start_up_exits_2(launch):
+    process = launch('estimator', '--ros-args', '-r', '__ns:=/est_bad_method',
+                     '-p', 'method:=bogus')
+    assert process.wait(20.0) == 2, process.log()
+    log = process.log()
+    assert 'method' in log and 'bogus' in log, log
+
+
+def test_missing_model_file_at_start_up_exits_2(launch, tmp_path):
+    missing = tmp_path / 'no_such_network.npz'
+    corrupt = tmp_path / 'corrupt_network.npz'
+    corrupt.write_bytes(b'not a zip file')
+    processes = [
+        launch('estimator', '--ros-args', '-r', '__ns:=/est_no_model', '-p', 'method:=nn',
+               '-p', f'model_file:={missing}'),
+        launch('estimator', '--ros-args', '-r', '__ns:=/est_bad_model', '-p', 'method:=nn',
+               '-p', f'model_file:={corrupt}'),
+    ]
+    for process, path in zip(processes, (missing, corrupt), strict=True):
+        assert process.wait(20.0) == 2, process.log()
+        assert str(path) in process.log(), process.log()
+
+
+def _set_parameters(ros, namespace: str, **values):
+    parameters = []
+    for name, value in values.items():
+        if isinstance(value, str):
+            parameter_value = ParameterValue(type=ParameterType.PARAMETER_STRING,
+                                             string_value=value)
+        else:
+            parameter_value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
+                                             double_value=float(value))
+        parameters.append(Parameter(name=name, value=parameter_value))
+    reply = ros.call(SetParameters, f'{namespace}/contact_estimator/set_parameters',
+                     SetParameters.Request(parameters=parameters))
+    return reply.results
+
+
+def test_runtime_parameter_changes(launch, ros):
+    namespace = '/est_params'
+    start_estimator(launch, ros, namespace)
+    stream = Stream(ros, namespace)
+    stream.wait_matched()
+    contact = ros.subscribe(ContactEstimate, f'{namespace}/contact', RELIABLE)
+    wait_until(lambda: ros.node.count_publishers(f'{namespace}/contact') > 0, 10.0,
+               'the contact publisher')
+    case, grasp, detail = CASES['proper_centred_12N']
+
+    (result,) = _set_parameters(ros, namespace, method='bogus')
+    assert not result.successful
+    assert 'method' in result.reason and 'bogus' in result.reason, result.reason
+    (result,) = _set_parameters(ros, namespace, contact_off_threshold_n=5.0)
+    assert not result.successful and 'contact_on_threshold_n' in result.reason, result.reason
+    (result,) = _set_parameters(ros, namespace, model_file='/nonexistent/net.npz')
+    assert not result.successful and '/nonexistent/net.npz' in result.reason, result.reason
+    check_estimate(last_estimate_for(contact, stream.send(strains_of(case), 80)), case, grasp,
+                   detail)
+
+    (result,) = _set_parameters(ros, namespace, method='decoupled')
+    assert result.successful, result.reason
+    estimate = last_estimate_for(contact, stream.send(strains_of(case), 80))
+    assert estimate.valid and estimate.method == 'decoupled', estimate
+    assert estimate.grasp == grasp, estimate.grasp_detail
+    assert within(estimate.holding_force, 12.0, estimate.holding_force_stddev, 0.05)
+
+
+def test_end_to_end_with_simulated_driver(launch, ros):
+    namespace = '/est_e2e'
+    driver = launch('driver', '--ros-args', '-r', f'__ns:={namespace}', '-p', 'backend:=sim',
+                    label='driver')
+    ros.wait_ready(driver, topics=[f'{namespace}/sensors'], timeout_s=30.0)
+    contact = ros.subscribe(ContactEstimate, f'{namespace}/contact', RELIABLE)
+    start_estimator(launch, ros, namespace)
+
+    def settled():
+        messages = contact.snapshot()
+        return messages[-1] if len(messages) >= 200 else None
+    estimate = wait_until(settled, 20.0, 'estimates of the simulated sensor stream')
+    assert estimate.valid, estimate.invalid_reason
+    assert estimate.grasp == ContactEstimate.NO_CONTACT, estimate.grasp_detail
+    assert not any(f.in_contact for f in estimate.fingers)
+    assert driver.alive(), driver.log()[-3000:]
