@@ -223,7 +223,10 @@ class DriverNode(LifecycleNode):
         for sample in samples:
             self._publish_sample(sample, fault)
         if not samples and fault and self._last_sample is not None:
-            self._publish_sample(self._last_sample, fault, stamp=self.get_clock().now())
+            # No fresh data (link down, stale): repeat the last reading flagged as a fault,
+            # with the voltage the driver is sending now (zero) rather than a stale one.
+            self._publish_sample(self._last_sample, fault, stamp=self.get_clock().now(),
+                                 armature_voltage_v=voltage_v)
         self._window_samples += len(samples)
         if self._last_sample is not None:
             self._publish_joint_state()
@@ -233,7 +236,8 @@ class DriverNode(LifecycleNode):
             if truth is not None:
                 self.truth_pub.publish(self._truth_message(truth))
 
-    def _publish_sample(self, sample: CalibratedSample, fault: bool, stamp=None) -> None:
+    def _publish_sample(self, sample: CalibratedSample, fault: bool, stamp=None,
+                        armature_voltage_v: float | None = None) -> None:
         raw = sample.raw
         message = SensorReadings()
         message.header.frame_id = self.parameters['frame_id']
@@ -244,7 +248,8 @@ class DriverNode(LifecycleNode):
         message.opening_rate = self._last_rate
         message.strain = sample.strain.tolist()
         message.bridge_voltage = sample.bridge_voltage_v.tolist()
-        message.armature_voltage = float(raw.armature_voltage_v)
+        message.armature_voltage = float(raw.armature_voltage_v if armature_voltage_v is None
+                                         else armature_voltage_v)
         message.fault = fault
         message.fault_reason = self.monitor.reason if fault else ''
         self.sensors_pub.publish(message)

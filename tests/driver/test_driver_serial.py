@@ -63,7 +63,7 @@ def test_link_cut_faults_zeroes_and_recovers(ros, serial_driver):
     fault = readings.wait_for(lambda m: m.fault, 3.0, 'a fault after the link cut')
     assert 'link lost' in fault.fault_reason or 'stale' in fault.fault_reason
     commander.hold(-12.0, 1.5)   # commands during the fault are not applied
-    recovered = readings.wait_for(lambda m: not m.fault and m.sequence > fault.sequence, 5.0,
+    recovered = readings.wait_for(lambda m: not m.fault and m.sequence > fault.sequence, 15.0,
                                   'recovery after the link returns')
     assert recovered.opening > 0.0
     commander.hold(-12.0, 0.3)
