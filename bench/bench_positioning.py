@@ -1,0 +1,159 @@
+"""Positioning benchmark (printed, not asserted): time-optimal controller vs a tuned PID.
+
+Moves of 0.5, 1, 2, 5 and 7 cm (closing from the open end stop, nothing between the fingers)
+on the ideal plant (the report's model) and the default plant (friction, backlash), with the
+default sensors (potentiometer noise 0.5 count, 500 Hz). Per move: settle time / T* (SPEC §4),
+overshoot and final error, all from the simulator's ground truth.
+
+Settle time: the first time after which the true opening stays within SETTLE_BAND_M of its
+final value and within the 0.5 mm tolerance of the target (the band is below one 0.069 mm
+potentiometer count, so creeping after the controller stops counts against it).
+
+Baseline: a PID on the measured opening (derivative on the driver's filtered rate), clamped at
+the same 24 V, tuned by a grid search on the default plant for the minimum mean settle time
+over the 1 and 5 cm moves, among gains without overshoot (> 0.1 mm) on either.
+
+Run: PYTHONPATH=gripper_driver:gripper_estimation:gripper_sim:gripper_control \
+     .venv/bin/python bench/bench_positioning.py [--quick]
+"""
+from __future__ import annotations
+
+import argparse
+import itertools
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from gripper_control.closed_loop import ClosedLoop
+from gripper_control.controller import GripperController
+from gripper_control.time_optimal import minimum_time_s
+from gripper_driver.description import GripperDescription
+from gripper_sim.scenario import load_scenario
+from gripper_sim.simulator import Simulator
+
+SETTLE_BAND_M = 0.05e-3
+TOLERANCE_M = 0.5e-3
+GOALS = {'ideal': 1.03, 'default': 1.10}
+OVERSHOOT_GOAL_M = 0.1e-3
+
+
+@dataclass
+class PidResult:
+    voltage_v: float
+    state: None = None
+
+
+class Pid:
+    """u = Kp e + Ki int e - Kd rate, clamped at +/- U (anti-windup: no integration when
+    saturated)."""
+
+    def __init__(self, kp_v_per_m: float, kd_v_s_per_m: float, ki_v_per_m_s: float,
+                 max_voltage_v: float) -> None:
+        self.kp, self.kd, self.ki = kp_v_per_m, kd_v_s_per_m, ki_v_per_m_s
+        self.u_max = max_voltage_v
+        self.target_m = None
+        self.integral = 0.0
+
+    def set_opening(self, opening_m: float) -> None:
+        self.target_m = opening_m
+        self.integral = 0.0
+
+    def step(self, m, dt_s: float) -> PidResult:
+        if self.target_m is None:
+            return PidResult(0.0)
+        error = self.target_m - m.opening_m
+        u = self.kp * error + self.ki * self.integral - self.kd * m.opening_rate_m_per_s
+        if abs(u) < self.u_max:
+            self.integral += error * dt_s
+        return PidResult(min(max(u, -self.u_max), self.u_max))
+
+
+def run_move(controller_factory, distance_m: float, ideal: bool, seed: int = 0) -> dict:
+    description = GripperDescription.default()
+    sim = Simulator(description, load_scenario('none'), ideal=ideal, seed=seed)
+    controller = controller_factory(description)
+    loop = ClosedLoop(sim, controller)
+    for _ in range(10):
+        loop.step()
+    start = sim.truth.opening_m
+    target = start - distance_m
+    t0 = sim.time_s
+    controller.set_opening(target)
+    t_star = minimum_time_s(distance_m, description)
+    loop.trace = type(loop.trace)()
+    loop.run(1.4 * t_star + 0.6)
+    a = loop.trace.arrays()
+    t = a['time_s'] - t0
+    x = a['opening_m']
+    final = x[-1]
+    overshoot = max(0.0, float(np.max(target - x)))   # closing move: beyond = below target
+    outside = (np.abs(x - final) > SETTLE_BAND_M) | (np.abs(x - target) > TOLERANCE_M)
+    idx = np.flatnonzero(outside)
+    settle = float(t[idx[-1] + 1]) if idx.size and idx[-1] + 1 < t.size else (
+        math.inf if idx.size else 0.0)
+    return {'t_star': t_star, 'settle': settle, 'ratio': settle / t_star,
+            'overshoot': overshoot, 'final': abs(final - target)}
+
+
+def time_optimal(description):
+    return GripperController(description)
+
+
+def tune_pid(quick: bool) -> tuple[float, float, float]:
+    kps = np.geomspace(2e3, 2e5, 6 if quick else 11)
+    kds = [0.0, 100.0, 300.0, 1000.0, 3000.0] if quick else \
+        [0.0, 50.0, 100.0, 200.0, 400.0, 800.0, 1600.0, 3200.0]
+    kis = [0.0]
+    best = None
+    for kp, kd, ki in itertools.product(kps, kds, kis):
+        results = [run_move(lambda d, kp=kp, kd=kd, ki=ki: Pid(kp, kd, ki,
+                                                               d.motor.max_voltage_v),
+                            dist, ideal=False) for dist in (0.01, 0.05)]
+        if any(r['overshoot'] > OVERSHOOT_GOAL_M or not math.isfinite(r['settle'])
+               for r in results):
+            continue
+        score = float(np.mean([r['ratio'] for r in results]))
+        if best is None or score < best[0]:
+            best = (score, kp, kd, ki)
+    if best is None:
+        raise RuntimeError('no PID gain in the grid moves without overshoot')
+    return best[1], best[2], best[3]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--quick', action='store_true', help='fewer moves, coarser PID grid')
+    args = parser.parse_args()
+    wall = time.time()
+    distances = (0.005, 0.02, 0.07) if args.quick else (0.005, 0.01, 0.02, 0.05, 0.07)
+    kp, kd, ki = tune_pid(args.quick)
+    print(f'PID baseline tuned by grid search on the default plant (1 and 5 cm moves, no '
+          f'overshoot): Kp={kp:.4g} V/m, Kd={kd:.4g} V s/m, Ki={ki:.4g} V/(m s)')
+    controllers = {
+        'time-optimal': time_optimal,
+        'PID': lambda d: Pid(kp, kd, ki, d.motor.max_voltage_v),
+    }
+    print(f'settle band {SETTLE_BAND_M * 1e3:.2f} mm around the final opening; goals: settle '
+          f'<= {GOALS["ideal"]} T* (ideal), <= {GOALS["default"]} T* (default); overshoot <= '
+          f'{OVERSHOOT_GOAL_M * 1e3:.1f} mm; final error <= {TOLERANCE_M * 1e3:.1f} mm')
+    header = (f'{"plant":8} {"controller":13} {"move cm":>7} {"T* s":>6} {"settle s":>8} '
+              f'{"/T*":>6} {"goal":>5} {"over mm":>8} {"final mm":>8}  verdict')
+    print(header)
+    print('-' * len(header))
+    for plant in ('ideal', 'default'):
+        for name, factory in controllers.items():
+            for dist in distances:
+                r = run_move(factory, dist, ideal=plant == 'ideal')
+                ok = (r['ratio'] <= GOALS[plant] and r['overshoot'] <= OVERSHOOT_GOAL_M
+                      and r['final'] <= TOLERANCE_M)
+                print(f'{plant:8} {name:13} {dist * 100:7.1f} {r["t_star"]:6.2f} '
+                      f'{r["settle"]:8.3f} {r["ratio"]:6.3f} {GOALS[plant]:5.2f} '
+                      f'{r["overshoot"] * 1e3:8.3f} {r["final"] * 1e3:8.3f}  '
+                      f'{"meets" if ok else "MISSES"}')
+    print(f'wall time {time.time() - wall:.1f} s')
+
+
+if __name__ == '__main__':
+    main()

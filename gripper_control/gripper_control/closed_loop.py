@@ -1,0 +1,112 @@
+"""A ROS-free closed loop for tests and benchmarks: simulator -> driver path -> controller.
+
+Each cycle at the sample rate: the simulator's :class:`RawSample` goes through the driver's
+:class:`Calibration` (eqs 5.47, 5.48) and :class:`RateEstimator`; the holding forces are eq.
+4.45 (:func:`gripper_estimation.beam.finger_holding_forces_n`, no estimator); the controller's
+voltage is clamped at +/- max_voltage_v as the driver does and held for one period
+(zero-order hold). A saturated strain code is reported as a sensor fault, as the driver would.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gripper_control.controller import (
+    GripperController,
+    Measurement,
+    StepResult,
+    measurement_from_sample,
+)
+from gripper_control.modes import Mode
+from gripper_driver.calibration import Calibration, RateEstimator, strain_code_limits
+from gripper_estimation.beam import BeamSections
+
+
+@dataclass
+class Trace:
+    """Per-cycle record: time, true opening/speed/finger forces, mode, voltage."""
+
+    time_s: list[float] = field(default_factory=list)
+    opening_m: list[float] = field(default_factory=list)
+    velocity_m_per_s: list[float] = field(default_factory=list)
+    force_n: list[tuple[float, float]] = field(default_factory=list)
+    mode: list[int] = field(default_factory=list)
+    voltage_v: list[float] = field(default_factory=list)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {name: np.asarray(getattr(self, name)) for name in
+                ('time_s', 'opening_m', 'velocity_m_per_s', 'force_n', 'mode', 'voltage_v')}
+
+
+class ClosedLoop:
+    """Simulator + calibration + controller at a fixed sample rate (default 500 Hz)."""
+
+    def __init__(self, simulator, controller: GripperController | None = None, *,
+                 sample_rate_hz: float = 500.0, record: bool = True) -> None:
+        self.sim = simulator
+        description = simulator.description
+        self.controller = controller or GripperController(description)
+        self.calibration = Calibration(description.potentiometer, description.bridge)
+        self.rate = RateEstimator()
+        self.sections = BeamSections.from_params(description.beam)
+        self.period_s = 1.0 / sample_rate_hz
+        self.max_voltage_v = description.motor.max_voltage_v
+        self._code_limits = strain_code_limits(description.bridge)
+        self.record = record
+        self.trace = Trace()
+        self.last: StepResult | None = None
+        self.measurement: Measurement | None = None
+
+    def measure(self) -> Measurement:
+        raw = self.sim.sample()
+        calibrated = self.calibration.apply(raw)
+        rate = self.rate.update(raw.stamp_s, calibrated.opening_m)
+        codes = np.asarray(raw.strain_codes)
+        low, high = self._code_limits
+        saturated = np.flatnonzero((codes <= low) | (codes >= high))
+        fault_reason = (f'strain channel(s) {[int(c) + 1 for c in saturated]} saturated'
+                        if saturated.size else '')
+        return measurement_from_sample(calibrated, self.sections, opening_rate_m_per_s=rate,
+                                       fault=bool(saturated.size), fault_reason=fault_reason)
+
+    def step(self, measurement: Measurement | None = None) -> StepResult:
+        """One cycle; ``measurement`` overrides the fresh sample (e.g. to test stale data)."""
+        if measurement is None:
+            measurement = self.measure()
+        self.measurement = measurement
+        result = self.controller.step(measurement, self.period_s)
+        voltage = min(max(result.voltage_v, -self.max_voltage_v), self.max_voltage_v)
+        self.sim.advance(voltage, self.period_s)
+        self.last = result
+        if self.record:
+            truth = self.sim.truth
+            t = self.trace
+            t.time_s.append(truth.time_s)
+            t.opening_m.append(truth.opening_m)
+            t.velocity_m_per_s.append(truth.velocity_m_per_s)
+            t.force_n.append((float(truth.force_n[0, 2]), float(truth.force_n[1, 2])))
+            t.mode.append(int(result.state.mode) if result.state is not None else -1)
+            t.voltage_v.append(voltage)
+        return result
+
+    def run(self, duration_s: float, *, until=None, settle_s: float = 0.0) -> StepResult:
+        """Run for ``duration_s``, or until ``until(result)`` has held for ``settle_s``."""
+        steps = int(round(duration_s / self.period_s))
+        held_since: float | None = None
+        result = self.last
+        for _ in range(steps):
+            result = self.step()
+            if until is not None:
+                if until(result):
+                    now = self.sim.time_s
+                    held_since = now if held_since is None else held_since
+                    if now - held_since >= settle_s:
+                        break
+                else:
+                    held_since = None
+        return result
+
+    def run_until_mode(self, modes: tuple[Mode, ...], timeout_s: float,
+                       settle_s: float = 0.0) -> StepResult:
+        return self.run(timeout_s, until=lambda r: r.state.mode in modes, settle_s=settle_s)

@@ -1,0 +1,375 @@
+"""The controller core the ROS node calls: measurement in, armature voltage and state out.
+
+ROS-free. ``GripperController.step(measurement, dt_s)`` runs at the sensor rate (or a 250 Hz
+timer); service and action callbacks call ``set_opening``, ``set_force``, ``stop`` and
+``command_gripper``, which validate and record an intent and reply at once (STYLE: the loop
+owns the state). Each step
+
+1. checks the data: a faulted measurement, or no new sample for ``stale_timeout_s`` -> FAULT;
+2. estimates (x, v) with a model observer on eq. 3.17 driven by the applied voltage - the
+   potentiometer's 0.069 mm counts make a differentiated opening too coarse for the switching
+   test - and filters the holding force of eq. 4.45 (largest finger);
+3. lets the supervisor choose the law, then ramps the voltage (continuous switching) and
+   clamps it at +/- U as the driver does.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import expm
+from scipy.signal import place_poles
+
+from gripper_control.modes import (
+    ControllerConfig,
+    ForceIntent,
+    Mode,
+    OpeningIntent,
+    Reply,
+    validate_force_intent,
+    validate_opening_intent,
+)
+from gripper_control.supervisor import Estimate, GoalStatus, Supervisor
+from gripper_control.time_optimal import PlantModel, VoltageRamp
+from gripper_driver.calibration import CalibratedSample
+from gripper_driver.description import GripperDescription
+from gripper_estimation.beam import BeamSections, finger_holding_forces_n
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """One sensor sample as the driver publishes it (SensorReadings), in SI.
+
+    ``finger_forces_n`` are the two fingers' holding forces F_z of eq. 4.45;
+    ``armature_voltage_v`` is the voltage the driver reports applying (None: unknown, the
+    controller then assumes its own last command).
+    """
+
+    stamp_s: float
+    opening_m: float
+    finger_forces_n: tuple[float, float]
+    opening_rate_m_per_s: float = 0.0
+    armature_voltage_v: float | None = None
+    sequence: int | None = None
+    fault: bool = False
+    fault_reason: str = ''
+
+
+def measurement_from_sample(sample: CalibratedSample, sections: BeamSections, *,
+                            opening_rate_m_per_s: float = 0.0, fault: bool = False,
+                            fault_reason: str = '') -> Measurement:
+    """A :class:`Measurement` from a calibrated sample; the forces come from eq. 4.45
+    (:func:`gripper_estimation.beam.finger_holding_forces_n`, the one definition)."""
+    forces = finger_holding_forces_n(sections, sample.strain)
+    return Measurement(stamp_s=sample.raw.stamp_s, opening_m=sample.opening_m,
+                       finger_forces_n=(float(forces[0]), float(forces[1])),
+                       opening_rate_m_per_s=opening_rate_m_per_s,
+                       armature_voltage_v=sample.raw.armature_voltage_v,
+                       sequence=sample.raw.sequence, fault=fault, fault_reason=fault_reason)
+
+
+def holding_force_n(finger_forces_n) -> float:
+    """The holding force the loop regulates, from the two fingers' F_z (eq. 4.45).
+
+    Both fingers loaded (the smaller above half the larger): their mean, which halves the
+    noise variance and has no bias; one finger only (an object off centre): that finger's force.
+    """
+    low, high = sorted(float(f) for f in finger_forces_n)
+    return 0.5 * (low + high) if low > 0.5 * high else high
+
+
+@dataclass(frozen=True)
+class ControllerState:
+    """Snapshot for gripper_msgs/GripperState (NaN targets when none is active)."""
+
+    mode: Mode
+    opening_m: float
+    opening_rate_m_per_s: float
+    target_opening_m: float
+    holding_force_n: float
+    target_force_n: float
+    voltage_v: float
+    at_target: bool
+    stalled: bool
+    detail: str
+
+
+@dataclass(frozen=True)
+class StepResult:
+    voltage_v: float
+    state: ControllerState
+
+
+class MotionObserver:
+    """Observer of (opening, rate, disturbance acceleration) on eq. 3.17 plus a constant d.
+
+    x' = v, v' = -c2 v + c1 u + d, d' = 0; measured y = x. Each step predicts exactly over dt
+    under the held voltage (matrix exponential) and corrects with a gain placing the
+    discrete error poles at exp(-omega dt) (x 0.8, 1, 1.25). d absorbs friction and model
+    error, so the rate estimate has no steady bias.
+    """
+
+    def __init__(self, model: PlantModel, bandwidth_rad_per_s: float = 40.0) -> None:
+        self.model = model
+        self.bandwidth = bandwidth_rad_per_s
+        self._cache: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self.state: np.ndarray | None = None
+
+    def reset(self, opening_m: float, rate_m_per_s: float = 0.0) -> None:
+        self.state = np.array([opening_m, rate_m_per_s, 0.0])
+
+    def _matrices(self, dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        key = int(round(dt_s * 1e6))
+        if key not in self._cache:
+            c1, c2 = self.model.c1_m_per_v_s2, self.model.c2_per_s
+            a = np.array([[0.0, 1.0, 0.0], [0.0, -c2, 1.0], [0.0, 0.0, 0.0]])
+            aug = np.zeros((4, 4))
+            aug[:3, :3] = a
+            aug[1, 3] = c1
+            e = expm(aug * dt_s)
+            phi, gamma = e[:3, :3], e[:3, 3]
+            c = np.array([[1.0, 0.0, 0.0]])
+            poles = np.exp(-self.bandwidth * dt_s * np.array([0.8, 1.0, 1.25]))
+            # Current-estimator form: error e+ = (I - L C) Phi e; place eig(Phi^T - (C Phi)^T L^T).
+            gain = place_poles(phi.T, (c @ phi).T, poles).gain_matrix.T[:, 0]
+            self._cache[key] = (phi, gamma, gain)
+        return self._cache[key]
+
+    def update(self, opening_m: float, voltage_v: float, dt_s: float) -> np.ndarray:
+        if self.state is None or dt_s <= 0.0:
+            if self.state is None:
+                self.reset(opening_m)
+            return self.state
+        phi, gamma, gain = self._matrices(dt_s)
+        predicted = phi @ self.state + gamma * voltage_v
+        self.state = predicted + gain * (opening_m - predicted[0])
+        return self.state
+
+
+class GripperController:
+    """The hybrid force/position controller core (see the module docstring).
+
+    API for the node::
+
+        controller = GripperController(description, ControllerConfig())
+        reply = controller.set_opening(0.03)              # SetOpening
+        reply = controller.set_force(12.0, level=0, expected_width_m=0.03)   # SetForce
+        reply = controller.stop()                         # std_srvs/Trigger stop
+        reply = controller.command_gripper(0.03, 20.0)    # GripperCommand goal
+        result = controller.step(measurement, dt_s)       # every sample
+        result.voltage_v, result.state                    # ArmatureCommand, GripperState
+        controller.goal_status()                          # GripperCommand result / feedback
+    """
+
+    def __init__(self, description: GripperDescription, config: ControllerConfig | None = None,
+                 *, model: PlantModel | None = None, observer_bandwidth_rad_per_s: float = 40.0,
+                 force_filter_time_constant_s: float = 0.015,
+                 contact_filter_time_constant_s: float = 0.004) -> None:
+        self.description = description
+        self.config = config or ControllerConfig()
+        self.model = model or PlantModel.from_description(description)
+        self.supervisor = Supervisor(self.model, description.stroke.min_opening_m, self.config)
+        self.observer = MotionObserver(self.model, observer_bandwidth_rad_per_s)
+        self.ramp = VoltageRamp(self.model.max_voltage_v, self.config.positioning.ramp_time_s)
+        self.force_time_constant_s = force_filter_time_constant_s
+        self.contact_time_constant_s = contact_filter_time_constant_s
+        self._fast_forces: np.ndarray | None = None
+        self.time_s = 0.0
+        self._filtered_forces: np.ndarray | None = None
+        self._last_key: tuple | None = None
+        self._last_fresh_s = 0.0
+        self._healthy_since_s: float | None = None
+        self._last_measurement: Measurement | None = None
+        self.voltage_v = 0.0
+        self._step_dt = 0.0
+        self._state = self._snapshot(None)
+
+    # Intents ----------------------------------------------------------------------------------
+
+    def _refuse_in_fault(self) -> Reply | None:
+        if self.supervisor.mode == Mode.FAULT:
+            return Reply(False, f'refused: the controller is in FAULT ({self.supervisor.detail}); '
+                                'commands are accepted again once fresh, fault-free sensor '
+                                f'data has arrived for {self.config.fault_recovery_s:g} s')
+        return None
+
+    def set_opening(self, opening_m: float) -> Reply:
+        """SetOpening: move in minimum time without overshoot."""
+        refused = self._refuse_in_fault()
+        if refused:
+            return refused
+        intent, reason = validate_opening_intent(opening_m, None, self.description.stroke,
+                                                 self.config)
+        if reason:
+            return Reply(False, reason)
+        self.supervisor.accept_opening(intent)
+        return Reply(True, f'moving to {intent.opening_m:.4f} m')
+
+    def command_gripper(self, opening_m: float, max_force_n: float = 0.0) -> Reply:
+        """GripperCommand goal: move to the opening; on contact hold at most max_force
+        (0 = max_force_n). Progress and result: :meth:`goal_status`."""
+        refused = self._refuse_in_fault()
+        if refused:
+            return refused
+        intent, reason = validate_opening_intent(opening_m, max_force_n,
+                                                 self.description.stroke, self.config)
+        if reason:
+            return Reply(False, reason)
+        self.supervisor.accept_opening(intent, goal=True)
+        return Reply(True, f'moving to {intent.opening_m:.4f} m, holding at most '
+                           f'{intent.max_force_n:.2f} N on contact')
+
+    def set_force(self, force_n: float | None = None, level: int | str | None = None,
+                  expected_width_m: float | None = None) -> Reply:
+        """SetForce: close until contact, then regulate (level 0/None = custom force)."""
+        refused = self._refuse_in_fault()
+        if refused:
+            return refused
+        intent, reason = validate_force_intent(force_n, level, expected_width_m,
+                                               self.description.stroke, self.config)
+        if reason:
+            return Reply(False, reason)
+        self.supervisor.accept_force(intent)
+        width = ('unknown width' if intent.expected_width_m is None
+                 else f'expected width {intent.expected_width_m:.4f} m')
+        return Reply(True, f'grasping with {intent.force_n:.2f} N ({width})')
+
+    def stop(self) -> Reply:
+        """Stop moving and hold with zero voltage (the self-locking screw keeps the force)."""
+        refused = self._refuse_in_fault()
+        if refused:
+            return refused
+        self.supervisor.stop()
+        return Reply(True, 'stopped: holding with 0 V')
+
+    def goal_status(self) -> GoalStatus | None:
+        return self.supervisor.goal_status()
+
+    @property
+    def state(self) -> ControllerState:
+        return self._state
+
+    @property
+    def intent(self) -> OpeningIntent | ForceIntent | None:
+        return self.supervisor.intent
+
+    # The loop ---------------------------------------------------------------------------------
+
+    def step(self, measurement: Measurement | None, dt_s: float) -> StepResult:
+        """One control cycle; ``measurement`` is the latest sample (the same one again, or
+        None, when nothing new arrived). Returns the voltage to command and the state."""
+        dt_s = max(float(dt_s), 0.0)
+        self._step_dt = dt_s
+        self.time_s += dt_s
+        sup = self.supervisor
+        fresh = measurement is not None and self._is_new(measurement)
+        if fresh:
+            self._last_fresh_s = self.time_s
+        age_s = self.time_s - self._last_fresh_s
+        reason = self._fault_reason(measurement, age_s)
+        if reason is not None:
+            sup.fault(reason)
+            self._healthy_since_s = None
+            self._filtered_forces = None
+            self.observer.state = None
+            return self._output(0.0, immediate=True)
+        if sup.mode == Mode.FAULT:
+            if self._healthy_since_s is None:
+                self._healthy_since_s = self.time_s
+            if self.time_s - self._healthy_since_s < self.config.fault_recovery_s:
+                return self._output(0.0, immediate=True)
+            sup.stop(f'recovered from fault after {self.config.fault_recovery_s:g} s of '
+                     'healthy data: idle')
+        m = measurement
+        if m is None:   # no sample yet, not yet stale: wait with zero volts
+            return self._output(0.0, immediate=True)
+        if fresh:
+            applied = m.armature_voltage_v if m.armature_voltage_v is not None else self.voltage_v
+            if self.observer.state is None:
+                self.observer.reset(m.opening_m, m.opening_rate_m_per_s)
+            elif self._last_measurement is not None:
+                sample_dt = m.stamp_s - self._last_measurement.stamp_s
+                self.observer.update(m.opening_m, applied, sample_dt if sample_dt > 0 else dt_s)
+            self._filter_forces(m, dt_s)
+            self._last_measurement = m
+        if self.observer.state is None:   # after a fault: restart from the latest sample
+            self.observer.reset(m.opening_m, m.opening_rate_m_per_s)
+        if self._filtered_forces is None:
+            self._filter_forces(m, dt_s)
+        x, v, _ = self.observer.state
+        estimate = Estimate(time_s=self.time_s, opening_m=float(x), velocity_m_per_s=float(v),
+                            force_n=holding_force_n(self._filtered_forces),
+                            contact_force_n=float(self._fast_forces.max()),
+                            voltage_v=self.voltage_v)
+        desired = sup.update(estimate, dt_s)
+        immediate = sup.mode in (Mode.IDLE, Mode.STOPPED_ON_CONTACT, Mode.FAULT)
+        return self._output(desired, immediate=immediate, estimate=estimate)
+
+    # Helpers ----------------------------------------------------------------------------------
+
+    def _is_new(self, m: Measurement) -> bool:
+        key = (m.sequence, m.stamp_s)
+        if key == self._last_key:
+            return False
+        self._last_key = key
+        return True
+
+    def _fault_reason(self, m: Measurement | None, age_s: float) -> str | None:
+        limit = self.config.stale_timeout_s
+        if m is None:
+            return 'no sensor data yet' if self.time_s > limit else None
+        if age_s > limit:
+            return f'stale sensor data: no new sample for {age_s:.3f} s (limit {limit:g} s)'
+        if m.fault:
+            return f'sensor fault: {m.fault_reason or "reported by the driver"}'
+        values = (m.opening_m, *m.finger_forces_n)
+        if not all(math.isfinite(value) for value in values):
+            return f'invalid measurement: opening {m.opening_m}, forces {m.finger_forces_n}'
+        return None
+
+    def _filter_forces(self, m: Measurement, dt_s: float) -> None:
+        """First-order low-passes of the fingers' forces: ``force_filter_time_constant_s``
+        for regulation, ``contact_filter_time_constant_s`` for contact detection."""
+        forces = np.asarray(m.finger_forces_n, dtype=float)
+        if self._filtered_forces is None:
+            self._filtered_forces = forces
+            self._fast_forces = forces
+            return
+        alpha = dt_s / (self.force_time_constant_s + dt_s) if dt_s > 0.0 else 0.0
+        self._filtered_forces = self._filtered_forces + alpha * (forces - self._filtered_forces)
+        alpha = dt_s / (self.contact_time_constant_s + dt_s) if dt_s > 0.0 else 0.0
+        self._fast_forces = self._fast_forces + alpha * (forces - self._fast_forces)
+
+    def _output(self, desired_v: float, *, immediate: bool,
+                estimate: Estimate | None = None) -> StepResult:
+        if immediate:
+            self.ramp.reset(desired_v)
+            voltage = desired_v
+        else:
+            voltage = self.ramp.step(desired_v, self._last_dt())
+        limit = self.model.max_voltage_v
+        self.voltage_v = min(max(voltage, -limit), limit)
+        self._state = self._snapshot(estimate)
+        return StepResult(self.voltage_v, self._state)
+
+    def _last_dt(self) -> float:
+        return self._step_dt
+
+    def _snapshot(self, e: Estimate | None) -> ControllerState:
+        sup = self.supervisor
+        nan = float('nan')
+        at_target = False
+        if sup.mode == Mode.POSITIONING:
+            at_target = sup.positioner.at_target
+        elif sup.mode == Mode.HOLDING:
+            at_target = True
+        return ControllerState(
+            mode=sup.mode,
+            opening_m=e.opening_m if e else nan,
+            opening_rate_m_per_s=e.velocity_m_per_s if e else nan,
+            target_opening_m=nan if sup.target_opening_m is None else sup.target_opening_m,
+            holding_force_n=e.force_n if e else nan,
+            target_force_n=nan if sup.target_force_n is None else sup.target_force_n,
+            voltage_v=self.voltage_v, at_target=at_target, stalled=sup.stalled,
+            detail=sup.detail)

@@ -1,0 +1,315 @@
+"""The hybrid supervisor: which law drives the motor, and why (SPEC §4-5, report §4.3).
+
+ROS-free. Modes (gripper_msgs/GripperState numbers, :class:`gripper_control.modes.Mode`):
+
+- POSITIONING: time-optimal move (:mod:`gripper_control.time_optimal`). On a closing move, a
+  holding force above ``contact_force_threshold_n`` is an unexpected obstacle: 0 V,
+  STOPPED_ON_CONTACT (the report's hybrid controller "stops if the preset force is reached
+  during positioning"). A GripperCommand goal with max_force instead holds the object at
+  that force (FORCE_CONTROL, result stalled). A move without position progress over a window
+  is stalled; a move slower than factor * T* + margin has timed out.
+- APPROACHING: travel time-optimally to just short of the expected width, then close slowly
+  (:class:`gripper_control.force_control.ApproachController`) until the force shows contact.
+- FORCE_CONTROL -> HOLDING: the force loop, then 0 V in the dead band (self-locking screw).
+- FAULT: set by the controller on a faulted or stale measurement; 0 V; intents refused.
+"""
+from __future__ import annotations
+
+import collections
+from dataclasses import dataclass
+
+from gripper_control.force_control import ApproachController, ForceRegulator
+from gripper_control.modes import ControllerConfig, ForceIntent, Mode, OpeningIntent
+from gripper_control.time_optimal import PlantModel, TimeOptimalPositioner, minimum_time_s
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """What the supervisor sees each cycle (SI; forces are the largest finger's F_z, eq. 4.45).
+
+    ``force_n`` is low-pass filtered for regulation, ``contact_force_n`` (largest finger,
+    lightly filtered) is for fast contact detection.
+    """
+
+    time_s: float
+    opening_m: float
+    velocity_m_per_s: float
+    force_n: float
+    contact_force_n: float
+    voltage_v: float
+
+
+@dataclass(frozen=True)
+class GoalStatus:
+    """control_msgs/GripperCommand-style outcome of the active goal."""
+
+    active: bool
+    done: bool
+    reached_goal: bool
+    stalled: bool
+    detail: str
+
+
+class StallDetector:
+    """No position progress over a window while driving -> stalled (not a noisy velocity).
+
+    Progress is the decrease of |target - opening| between the oldest sample kept in the
+    window and now; the window refills after every new target.
+    """
+
+    def __init__(self, window_s: float, progress_m: float) -> None:
+        self.window_s = window_s
+        self.progress_m = progress_m
+        self.reset()
+
+    def reset(self) -> None:
+        self._history: collections.deque[tuple[float, float]] = collections.deque()
+
+    def update(self, time_s: float, distance_m: float, driving: bool) -> bool:
+        if not driving:
+            self.reset()
+            return False
+        history = self._history
+        history.append((time_s, distance_m))
+        while len(history) > 1 and time_s - history[1][0] >= self.window_s:
+            history.popleft()
+        oldest_time, oldest_distance = history[0]
+        return (time_s - oldest_time >= self.window_s
+                and oldest_distance - distance_m < self.progress_m)
+
+
+class Supervisor:
+    """Mode logic over the positioning and force laws; returns the desired voltage."""
+
+    def __init__(self, model: PlantModel, stroke_min_m: float,
+                 config: ControllerConfig | None = None) -> None:
+        self.model = model
+        self.config = config or ControllerConfig()
+        self.stroke_min_m = stroke_min_m
+        self.positioner = TimeOptimalPositioner(model, self.config.positioning)
+        self.approach = ApproachController(model.c1_m_per_v_s2, model.c2_per_s,
+                                           model.max_voltage_v)
+        self.regulator = ForceRegulator(model.blocked_force_n_per_v, model.max_voltage_v,
+                                        self.config.force)
+        self.stall = StallDetector(self.config.stall_window_s, self.config.stall_progress_m)
+        self.mode = Mode.IDLE
+        self.detail = 'idle'
+        self.stalled = False
+        self.intent: OpeningIntent | ForceIntent | None = None
+        self.target_opening_m: float | None = None
+        self.target_force_n: float | None = None
+        self._deadline_s: float | None = None
+        self._goal: GoalStatus | None = None
+        self._travelling = False
+        self._last: Estimate | None = None
+        self._dt_s = 0.0
+
+    # Intents (already validated) -------------------------------------------------------------
+
+    def accept_opening(self, intent: OpeningIntent, goal: bool = False) -> None:
+        now = self._now()
+        self.intent = intent
+        self.target_opening_m = intent.opening_m
+        self.target_force_n = None
+        self.positioner.set_target(intent.opening_m)
+        self.regulator.reset()
+        self.stall.reset()
+        self.stalled = False
+        distance = abs(intent.opening_m - self._last.opening_m) if self._last else 0.0
+        cfg = self.config
+        self._deadline_s = now + cfg.move_timeout_factor * minimum_time_s(
+            distance, self.model) + cfg.move_timeout_margin_s
+        self.mode = Mode.POSITIONING
+        self.detail = f'moving to {intent.opening_m:.4f} m'
+        self._goal = GoalStatus(True, False, False, False, self.detail) if goal else None
+
+    def accept_force(self, intent: ForceIntent) -> None:
+        now = self._now()
+        self.intent = intent
+        self.target_force_n = intent.force_n
+        self.stalled = False
+        self._goal = None
+        self.stall.reset()
+        self._deadline_s = now + self.config.grasp_timeout_s
+        if self.mode in (Mode.FORCE_CONTROL, Mode.HOLDING) or (
+                self._last is not None
+                and self._last.force_n > self._contact_threshold_n(intent.force_n)):
+            self._start_force(f'regulating towards {intent.force_n:.2f} N', keep_drive=False)
+            return
+        self.mode = Mode.APPROACHING
+        self.target_opening_m = None
+        self._travelling = False
+        if intent.expected_width_m is not None and self._last is not None:
+            stop_at = intent.expected_width_m + self.config.approach_gap_m
+            if self._last.opening_m > stop_at + self.config.positioning.restart_error_m:
+                self._travelling = True
+                self.target_opening_m = stop_at
+                self.positioner.set_target(stop_at)
+        if not self._travelling:
+            self.approach.start(self._last.opening_m if self._last else 0.0)
+        self.detail = self._approach_detail()
+
+    def stop(self, reason: str = 'stopped by request: holding with 0 V') -> None:
+        self.intent = None
+        self.positioner.clear()
+        self.regulator.reset()
+        self.target_opening_m = None
+        self.target_force_n = None
+        self._deadline_s = None
+        self.mode = Mode.IDLE
+        self.detail = reason
+        if self._goal is not None and not self._goal.done:
+            self._goal = GoalStatus(False, True, False, self.stalled, reason)
+
+    def fault(self, reason: str) -> None:
+        if self.mode != Mode.FAULT:
+            self.stop(reason)
+        self.mode = Mode.FAULT
+        self.detail = reason
+
+    def goal_status(self) -> GoalStatus | None:
+        return self._goal
+
+    # The loop ---------------------------------------------------------------------------------
+
+    def update(self, estimate: Estimate, dt_s: float) -> float:
+        """Desired armature voltage for this cycle (before the ramp)."""
+        self._last = estimate
+        self._dt_s = dt_s
+        mode = self.mode
+        if mode in (Mode.IDLE, Mode.STOPPED_ON_CONTACT, Mode.FAULT):
+            return 0.0
+        if self._deadline_s is not None and estimate.time_s > self._deadline_s \
+                and mode in (Mode.POSITIONING, Mode.APPROACHING, Mode.FORCE_CONTROL):
+            what = {Mode.POSITIONING: 'move', Mode.APPROACHING: 'approach',
+                    Mode.FORCE_CONTROL: 'force regulation'}[mode]
+            self.stop(f'{what} timed out: holding with 0 V')
+            return 0.0
+        if mode == Mode.POSITIONING:
+            return self._positioning(estimate)
+        if mode == Mode.APPROACHING:
+            return self._approaching(estimate, dt_s)
+        return self._force(estimate, dt_s)
+
+    def _positioning(self, e: Estimate) -> float:
+        target = self.target_opening_m
+        closing = target < e.opening_m - self.config.positioning.tolerance_m
+        if closing and e.contact_force_n > self.config.contact_force_threshold_n:
+            intent = self.intent
+            if isinstance(intent, OpeningIntent) and intent.max_force_n is not None:
+                self.stalled = True
+                self.target_force_n = intent.max_force_n
+                self._deadline_s = e.time_s + self.config.grasp_timeout_s
+                self._start_force(f'contact at {e.opening_m:.4f} m before the goal '
+                                  f'{target:.4f} m: holding at most {intent.max_force_n:.2f} N',
+                                  keep_drive=False)
+                return 0.0
+            self._stop_on_contact(e, f'unexpected contact at {e.opening_m:.4f} m '
+                                     f'({e.contact_force_n:.1f} N > '
+                                     f'{self.config.contact_force_threshold_n:.1f} N) on the '
+                                     f'way to {target:.4f} m: stopped with 0 V')
+            return 0.0
+        out = self.positioner.command(e.opening_m, e.velocity_m_per_s, self._dt_s)
+        if out.at_target:
+            self.detail = f'at {e.opening_m:.4f} m (target {target:.4f} m)'
+            if self._goal is not None and not self._goal.done:
+                self._goal = GoalStatus(False, True, True, False, self.detail)
+            self.stall.reset()
+            self._deadline_s = None
+            return 0.0
+        if self.stall.update(e.time_s, abs(target - e.opening_m), abs(e.voltage_v) > 2.0):
+            self.stalled = True
+            self._stop_on_contact(e, f'stalled at {e.opening_m:.4f} m: less than '
+                                     f'{self.config.stall_progress_m * 1e3:.2f} mm progress '
+                                     f'in {self.config.stall_window_s:.2f} s towards '
+                                     f'{target:.4f} m (obstacle or end stop)')
+            return 0.0
+        return out.voltage_v
+
+    def _approaching(self, e: Estimate, dt_s: float) -> float:
+        intent = self.intent
+        assert isinstance(intent, ForceIntent)
+        if e.contact_force_n > self._contact_threshold_n(intent.force_n):
+            self._start_force(f'contact at {e.opening_m:.4f} m: regulating towards '
+                              f'{intent.force_n:.2f} N', keep_drive=not self._travelling,
+                              hold_off_s=self.config.contact_hold_off_s)
+            self._travelling = False
+            return self.regulator.step(e.force_n, dt_s).voltage_v
+        if self._travelling:
+            out = self.positioner.command(e.opening_m, e.velocity_m_per_s, self._dt_s)
+            if not out.at_target:
+                return out.voltage_v
+            self._travelling = False
+            self.target_opening_m = None
+            self.positioner.clear()
+            self.approach.start(e.opening_m)
+            self.detail = self._approach_detail()
+        cfg = self.config
+        face = (None if intent.expected_width_m is None
+                else intent.expected_width_m + cfg.approach_margin_m)
+        speed = self.approach.speed_m_per_s(e.opening_m, face,
+                                            cfg.contact_speed_for_m_per_s(intent.force_n),
+                                            cfg.search_speed_m_per_s, cfg.approach_gain_per_s)
+        if self.stall.update(e.time_s, e.opening_m - self.stroke_min_m, abs(e.voltage_v) > 2.0):
+            self.stalled = True
+            self.stop(f'no contact found: stalled at {e.opening_m:.4f} m while closing with '
+                      f'{e.contact_force_n:.1f} N')
+            return 0.0
+        return self.approach.step(e.opening_m, speed, dt_s)
+
+    def _force(self, e: Estimate, dt_s: float) -> float:
+        out = self.regulator.step(e.force_n, dt_s)
+        if out.in_band:
+            if self.mode != Mode.HOLDING:
+                self._deadline_s = None
+            self.mode = Mode.HOLDING
+            if self._goal is not None and not self._goal.done:
+                self._goal = GoalStatus(False, True, False, True, out.detail)
+        else:
+            if self.mode == Mode.HOLDING:
+                self._deadline_s = e.time_s + self.config.grasp_timeout_s
+            self.mode = Mode.FORCE_CONTROL
+        self.detail = out.detail
+        return out.voltage_v
+
+    # Helpers ----------------------------------------------------------------------------------
+
+    def _start_force(self, detail: str, keep_drive: bool, hold_off_s: float = 0.0) -> None:
+        """Switch to the force loop; with ``keep_drive`` it resumes from the approach's drive
+        (which already overcomes friction), capped at the target."""
+        last = self._last
+        drive = 0.0
+        if keep_drive and last is not None and last.voltage_v < 0.0:
+            drive = min(-last.voltage_v * self.model.blocked_force_n_per_v, self.target_force_n)
+        elif last is not None:
+            drive = last.force_n
+        self.positioner.clear()
+        self.target_opening_m = None
+        self.regulator.start(self.target_force_n, drive, hold_off_s)
+        self.mode = Mode.FORCE_CONTROL
+        self.detail = detail
+
+    def _stop_on_contact(self, e: Estimate, detail: str) -> None:
+        self.positioner.clear()
+        self.intent = None
+        self._deadline_s = None
+        self.mode = Mode.STOPPED_ON_CONTACT
+        self.detail = detail
+        if self._goal is not None and not self._goal.done:
+            self._goal = GoalStatus(False, True, False, True, detail)
+
+    def _contact_threshold_n(self, target_n: float) -> float:
+        return min(self.config.approach_contact_threshold_n, 0.5 * target_n)
+
+    def _approach_detail(self) -> str:
+        intent = self.intent
+        if self._travelling:
+            return (f'travelling to {self.target_opening_m:.4f} m, '
+                    f'{self.config.approach_gap_m * 1e3:.2f} mm short of the expected width')
+        if isinstance(intent, ForceIntent) and intent.expected_width_m is not None:
+            return f'closing slowly onto the expected width {intent.expected_width_m:.4f} m'
+        return (f'closing at {self.config.search_speed_m_per_s * 1e3:.2f} mm/s until contact '
+                '(no expected width)')
+
+    def _now(self) -> float:
+        return self._last.time_s if self._last is not None else 0.0

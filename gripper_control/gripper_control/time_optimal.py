@@ -1,0 +1,291 @@
+"""Time-optimal positioning of the opening (SPEC §4, report §3.3).
+
+ROS-free. The plant is the position transfer function of eq. 2.16 with L_a = 0,
+``P(s)/e_a(s) = c1 / (s (s + c2))``: ``x' = v``, ``v' = -c2 v + c1 u`` (state space eq. 3.17).
+
+Under a constant voltage u from (x0, v0), generalising eqs 3.22-3.23 to v0 != 0::
+
+    v(t) = u_inf + (v0 - u_inf) exp(-c2 t),          u_inf = c1 u / c2
+    x(t) = x0 + u_inf t + (v0 - u_inf) (1 - exp(-c2 t)) / c2
+
+Braking. From speed w > 0 towards the target under -U, v reaches 0 after
+``t_b = ln(1 + c2 w / (c1 U)) / c2`` and a distance (substitute t_b into x(t))::
+
+    d_brake(w) = w / c2 - (c1 U / c2^2) ln(1 + c2 w / (c1 U))
+
+The optimal control switches once (Pontryagin): +U until the remaining distance equals
+d_brake(w), then -U until w = 0. Eq. 3.24 implements it as position feedback; here the switching
+test is evaluated on the *current* estimated state every cycle, which handles a new target
+mid-motion and parameter error. The braking branch is followed by tracking the switching curve
+``w_ref(d) = d_brake^-1(d)`` (position feedback on the curve, as in a proximate time-optimal
+servo), with a linear tail ``w_ref = k d`` near the target so the voltage goes to zero
+continuously; a slew limit ramps +U to -U instead of jumping.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from scipy.optimize import brentq
+from scipy.special import lambertw
+
+from gripper_driver.description import GripperDescription
+
+
+@dataclass(frozen=True)
+class PlantModel:
+    """The controller's model of the gripper: c1, c2 of eq. 2.16, the voltage limit U,
+    the blocked-motor gain F_m/e_a (eq. 2.15 at s = 0) and the reflected mass M.
+
+    Built from the one description; ``c1_scale``/``c2_scale`` model a wrong model (robustness
+    tests) without writing the constants again.
+    """
+
+    c1_m_per_v_s2: float
+    c2_per_s: float
+    max_voltage_v: float
+    blocked_force_n_per_v: float
+    reflected_mass_kg: float
+
+    @classmethod
+    def from_description(cls, description: GripperDescription, *, c1_scale: float = 1.0,
+                         c2_scale: float = 1.0) -> PlantModel:
+        return cls(c1_m_per_v_s2=description.c1_m_per_v_s2 * c1_scale,
+                   c2_per_s=description.c2_per_s * c2_scale,
+                   max_voltage_v=description.motor.max_voltage_v,
+                   blocked_force_n_per_v=description.blocked_force_n_per_v,
+                   reflected_mass_kg=description.reflected_mass_kg)
+
+    def free_speed_m_per_s(self, voltage_v: float | None = None) -> float:
+        """Steady speed under a constant voltage, c1 u / c2 (8.86 mm/s at 24 V)."""
+        u = self.max_voltage_v if voltage_v is None else voltage_v
+        return self.c1_m_per_v_s2 * u / self.c2_per_s
+
+    def voltage_for_speed_v(self, speed_m_per_s: float) -> float:
+        """Voltage whose steady speed is ``speed_m_per_s``: u = c2 v / c1."""
+        return self.c2_per_s * speed_m_per_s / self.c1_m_per_v_s2
+
+
+def constant_voltage_state(model: PlantModel, opening_m: float, velocity_m_per_s: float,
+                           voltage_v: float, duration_s: float) -> tuple[float, float]:
+    """State after ``duration_s`` under a constant voltage (eqs 3.22-3.23 with v0 != 0)."""
+    c2 = model.c2_per_s
+    u_inf = model.c1_m_per_v_s2 * voltage_v / c2
+    decay = math.exp(-c2 * duration_s)
+    velocity = u_inf + (velocity_m_per_s - u_inf) * decay
+    opening = opening_m + u_inf * duration_s + (velocity_m_per_s - u_inf) * (1.0 - decay) / c2
+    return opening, velocity
+
+
+def braking_distance_m(model: PlantModel, speed_m_per_s: float,
+                       voltage_v: float | None = None) -> float:
+    """d_brake(w) = w/c2 - (c1 U / c2^2) ln(1 + c2 w / (c1 U)): distance to stop from speed
+    w >= 0 under the braking voltage U (default the maximum). 0.248 mm from the free speed."""
+    w = max(speed_m_per_s, 0.0)
+    c1, c2 = model.c1_m_per_v_s2, model.c2_per_s
+    b = c1 * (model.max_voltage_v if voltage_v is None else voltage_v)
+    return w / c2 - (b / (c2 * c2)) * math.log1p(c2 * w / b)
+
+
+def braking_time_s(model: PlantModel, speed_m_per_s: float,
+                   voltage_v: float | None = None) -> float:
+    """t_b = ln(1 + c2 w / (c1 U)) / c2: time to stop from speed w under -U."""
+    b = model.c1_m_per_v_s2 * (model.max_voltage_v if voltage_v is None else voltage_v)
+    return math.log1p(model.c2_per_s * max(speed_m_per_s, 0.0) / b) / model.c2_per_s
+
+
+def braking_speed_m_per_s(model: PlantModel, distance_m: float,
+                          voltage_v: float | None = None) -> float:
+    """Inverse of :func:`braking_distance_m`: the speed from which -U stops in ``distance_m``.
+
+    With z = c2 w / (c1 U) and y = d c2^2 / (c1 U), d_brake = w gives z - ln(1 + z) = y, so
+    1 + z = -W_{-1}(-exp(-(1 + y))) (Lambert W, lower branch).
+    """
+    if distance_m <= 0.0:
+        return 0.0
+    c2 = model.c2_per_s
+    b = model.c1_m_per_v_s2 * (model.max_voltage_v if voltage_v is None else voltage_v)
+    y = distance_m * c2 * c2 / b
+    if y < 1e-8:
+        z = math.sqrt(2.0 * y) + 2.0 * y / 3.0      # series of the inverse near 0
+    else:
+        z = -lambertw(-math.exp(-(1.0 + y)), k=-1).real - 1.0
+    return z * b / c2
+
+
+def minimum_time_s(distance_m: float, description: GripperDescription | PlantModel) -> float:
+    """T*: the minimum rest-to-rest transfer time over ``distance_m`` with |u| <= U (SPEC §4).
+
+    +U for t1, then -U for t2 until v = 0. With a = c1 U / c2, the end of the first arc is
+    v1 = a (1 - exp(-c2 t1)), the second lasts t2 = ln(1 + v1 / a) / c2, and the distances of
+    eqs 3.22-3.23 add up to D = a (t1 - t2). Solved for t1; T* = t1 + t2 (0.69 s for 0.5 cm,
+    8.03 s for 7 cm).
+    """
+    model = description if isinstance(description, PlantModel) else PlantModel.from_description(
+        description)
+    d = abs(distance_m)
+    if d == 0.0:
+        return 0.0
+    a = model.free_speed_m_per_s()
+    c2 = model.c2_per_s
+
+    def second_arc_s(t1: float) -> float:
+        return math.log(2.0 - math.exp(-c2 * t1)) / c2
+
+    t1 = brentq(lambda t: a * (t - second_arc_s(t)) - d, 0.0, d / a + 10.0 / c2, xtol=1e-12)
+    return t1 + second_arc_s(t1)
+
+
+@dataclass(frozen=True)
+class PositioningConfig:
+    """Tuning of :class:`TimeOptimalPositioner` (defaults documented per field).
+
+    braking_fraction: share of U the switching curve assumes for braking (0.75): the margin
+        that keeps the move free of overshoot when the plant brakes weaker than the model
+        (c1, c2 off by 30 %, friction); the rest of U corrects the tracking.
+    ramp_time_s: time to ramp the voltage from +U to -U (0.008 s); the continuous switch.
+    latency_s: allowance for the sample-and-hold delay and the ramp, added to the braking
+        distance as ``w * latency_s`` (0.006 s).
+    tail_gain_per_s: slope k of the linear tail w_ref = k d near the target (40 1/s).
+    velocity_gain_per_s: bandwidth of the speed loop that tracks w_ref (60 1/s).
+    tolerance_m: |error| below which, at rest, the move is done and the voltage zero (0.1 mm).
+    rest_speed_m_per_s: speed counted as rest for the settle test (0.5 mm/s).
+    restart_error_m: error that re-starts a finished move (0.3 mm; hysteresis).
+    rest_confirm_s: how long the settle test must hold before the voltage is cut (0.03 s): a
+        wrong model biases the rate estimate for a moment when the voltage swings, and on a
+        frictionless plant a cut at 1 mm/s would coast v / c2 = 0.1 mm further.
+    """
+
+    braking_fraction: float = 0.75
+    ramp_time_s: float = 0.008
+    latency_s: float = 0.006
+    tail_gain_per_s: float = 40.0
+    velocity_gain_per_s: float = 60.0
+    tolerance_m: float = 1.0e-4
+    rest_speed_m_per_s: float = 5.0e-4
+    restart_error_m: float = 3.0e-4
+    rest_confirm_s: float = 0.03
+
+
+class VoltageRamp:
+    """Slew limit on the commanded voltage: the +U -> -U switch takes ``ramp_time_s``.
+
+    u_k = u_{k-1} + clip(u_desired - u_{k-1}, -r dt, r dt), r = 2 U / ramp_time_s.
+    """
+
+    def __init__(self, max_voltage_v: float, ramp_time_s: float) -> None:
+        self.max_voltage_v = max_voltage_v
+        self.rate_v_per_s = (2.0 * max_voltage_v / ramp_time_s if ramp_time_s > 0.0
+                             else math.inf)
+        self.voltage_v = 0.0
+
+    def reset(self, voltage_v: float = 0.0) -> None:
+        self.voltage_v = voltage_v
+
+    def step(self, desired_v: float, dt_s: float) -> float:
+        limit = self.max_voltage_v
+        desired = min(max(desired_v, -limit), limit)
+        step = self.rate_v_per_s * max(dt_s, 0.0)
+        self.voltage_v += min(max(desired - self.voltage_v, -step), step)
+        return self.voltage_v
+
+
+@dataclass(frozen=True)
+class PositioningOutput:
+    """Desired voltage (before the ramp), and whether the move is finished."""
+
+    voltage_v: float
+    at_target: bool
+    braking: bool
+
+
+class TimeOptimalPositioner:
+    """Bang-bang positioning with the switch planned from the current state (SPEC §4).
+
+    In the frame of the move (d = remaining distance, w = speed towards the target, both
+    signed), the reference speed is ``w_ref = sgn(d) min(D^-1(|d|), k |d|)`` where
+    ``D(w) = d_brake(w; alpha U) + w * latency`` is the switching curve. The speed loop
+    ``u = (c2 w + a_ff + K_v (w_ref - w)) / c1`` (feedback linearisation of eq. 3.17) saturates
+    at +U while w < w_ref - i.e. while d > D(w), the switching test - and follows the curve
+    with about -alpha U after the switch (a_ff is the curve's own deceleration). Inside the
+    tolerance at rest it returns 0 V: the self-locking screw holds the opening.
+    """
+
+    def __init__(self, model: PlantModel, config: PositioningConfig | None = None) -> None:
+        self.model = model
+        self.config = config or PositioningConfig()
+        self.target_m: float | None = None
+        self.at_target = False
+        self._rest_s = 0.0
+
+    def set_target(self, opening_m: float) -> None:
+        if self.target_m is None or opening_m != self.target_m:
+            self.at_target = False
+            self._rest_s = 0.0
+        self.target_m = opening_m
+
+    def clear(self) -> None:
+        self.target_m = None
+        self.at_target = False
+        self._rest_s = 0.0
+
+    def switching_distance_m(self, speed_m_per_s: float) -> float:
+        """D(w): remaining distance at which braking must start from speed w."""
+        cfg = self.config
+        w = max(speed_m_per_s, 0.0)
+        return (braking_distance_m(self.model, w, cfg.braking_fraction * self.model.max_voltage_v)
+                + w * cfg.latency_s)
+
+    def reference_speed_m_per_s(self, distance_m: float) -> tuple[float, float]:
+        """(w_ref, dw_ref/dd) for a remaining distance d >= 0: min(D^-1(d), k d)."""
+        cfg = self.config
+        d = max(distance_m, 0.0)
+        tail = cfg.tail_gain_per_s * d
+        b_v = cfg.braking_fraction * self.model.max_voltage_v
+        b = self.model.c1_m_per_v_s2 * b_v
+        c2 = self.model.c2_per_s
+        # D(w) - d is convex and increasing; Newton from the latency-free inverse (which lies
+        # to the right of the root) converges monotonically.
+        w = braking_speed_m_per_s(self.model, d, b_v)
+        slope = w / (c2 * w + b) + cfg.latency_s
+        for _ in range(50):
+            step = (self.switching_distance_m(w) - d) / slope
+            w = max(w - step, 0.0)
+            slope = w / (c2 * w + b) + cfg.latency_s
+            if abs(step) < 1e-12:
+                break
+        if tail <= w:
+            return tail, cfg.tail_gain_per_s
+        return w, 1.0 / slope
+
+    def command(self, opening_m: float, velocity_m_per_s: float,
+                dt_s: float = 0.0) -> PositioningOutput:
+        """Desired voltage for the current (estimated) state; 0 V without a target.
+
+        ``dt_s`` is the time since the last call (for the rest confirmation)."""
+        if self.target_m is None:
+            return PositioningOutput(0.0, False, False)
+        cfg = self.config
+        error = self.target_m - opening_m
+        if self.at_target and abs(error) > cfg.restart_error_m:
+            self.at_target = False
+        if not self.at_target:
+            # A leaky count, so that one noisy rate estimate does not restart the wait.
+            if abs(error) <= cfg.tolerance_m and abs(velocity_m_per_s) <= cfg.rest_speed_m_per_s:
+                self._rest_s += dt_s
+                self.at_target = self._rest_s >= cfg.rest_confirm_s - 1e-9
+            else:
+                self._rest_s = max(self._rest_s - dt_s, 0.0)
+        if self.at_target:
+            return PositioningOutput(0.0, True, False)
+        direction = 1.0 if error >= 0.0 else -1.0
+        d = abs(error)
+        w = direction * velocity_m_per_s
+        w_ref, slope = self.reference_speed_m_per_s(d)
+        # Feed-forward: the curve's deceleration dw_ref/dt = -slope * w while approaching.
+        a_ff = -slope * w if w > 0.0 else 0.0
+        c1, c2 = self.model.c1_m_per_v_s2, self.model.c2_per_s
+        u = (c2 * w + a_ff + cfg.velocity_gain_per_s * (w_ref - w)) / c1
+        limit = self.model.max_voltage_v
+        u = min(max(u, -limit), limit)
+        return PositioningOutput(direction * u, False, w_ref < w or u < 0.0)

@@ -1,0 +1,11 @@
+"""Shared fixtures of the controller tests."""
+from __future__ import annotations
+
+import pytest
+
+from gripper_driver.description import GripperDescription
+
+
+@pytest.fixture(scope='session')
+def description() -> GripperDescription:
+    return GripperDescription.default()

@@ -1,0 +1,149 @@
+"""Closed-loop tests on the simulator (gripper_sim) through closed_loop.ClosedLoop."""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from gripper_control.closed_loop import ClosedLoop
+from gripper_control.controller import GripperController
+from gripper_control.modes import Mode
+from gripper_control.time_optimal import PlantModel, minimum_time_s
+from gripper_sim.scenario import load_scenario
+from gripper_sim.simulator import Simulator
+
+TOLERANCE_M = 0.5e-3
+OVERSHOOT_M = 0.1e-3
+
+
+def make_loop(description, scenario='none', *, ideal=False, c1_scale=1.0, c2_scale=1.0,
+              initial_opening_m=None, stiffness=None, seed=0) -> ClosedLoop:
+    sc = load_scenario(scenario)
+    if stiffness is not None:
+        sc = dataclasses.replace(sc, object=dataclasses.replace(
+            sc.object, contact_stiffness_n_per_m=stiffness))
+    if initial_opening_m is not None:
+        sc = dataclasses.replace(sc, initial_opening_m=initial_opening_m)
+    sim = Simulator(description, sc, ideal=ideal, seed=seed)
+    model = PlantModel.from_description(description, c1_scale=c1_scale, c2_scale=c2_scale)
+    loop = ClosedLoop(sim, GripperController(description, model=model))
+    for _ in range(5):
+        loop.step()
+    return loop
+
+
+def move(loop: ClosedLoop, target_m: float, duration_s: float) -> dict:
+    start = loop.sim.truth.opening_m
+    loop.trace = type(loop.trace)()
+    assert loop.controller.set_opening(target_m).success
+    loop.run(duration_s, until=lambda r: r.state.at_target, settle_s=0.1)
+    x = np.asarray(loop.trace.opening_m)
+    sign = np.sign(target_m - start)
+    return {'overshoot': max(0.0, float(np.max(sign * (x - target_m)))),
+            'error': abs(loop.sim.truth.opening_m - target_m),
+            'state': loop.last.state}
+
+
+@pytest.mark.parametrize('ideal', [True, False], ids=['ideal', 'default'])
+@pytest.mark.parametrize('c1_scale, c2_scale', [(1.0, 1.0), (1.3, 1.3), (0.7, 0.7), (1.3, 0.7),
+                                                (0.7, 1.3)])
+def test_move_reaches_target_without_overshoot(description, ideal, c1_scale, c2_scale):
+    loop = make_loop(description, ideal=ideal, c1_scale=c1_scale, c2_scale=c2_scale)
+    start = loop.sim.truth.opening_m
+    target = start - 0.01
+    r = move(loop, target, 1.5 * minimum_time_s(0.01, description) + 1.0)
+    assert r['state'].at_target, r['state'].detail
+    assert r['error'] <= TOLERANCE_M
+    assert r['overshoot'] <= OVERSHOOT_M
+
+
+def test_opening_move_and_a_short_move(description):
+    loop = make_loop(description, initial_opening_m=0.02)
+    r = move(loop, 0.03, 3.0)
+    assert r['error'] <= TOLERANCE_M and r['overshoot'] <= OVERSHOOT_M
+    r = move(loop, 0.0295, 1.0)
+    assert r['error'] <= TOLERANCE_M and r['overshoot'] <= OVERSHOOT_M
+
+
+def test_new_target_mid_move(description):
+    loop = make_loop(description)
+    start = loop.sim.truth.opening_m
+    assert loop.controller.set_opening(start - 0.02).success
+    loop.run(0.8)                                   # moving at full speed
+    second = start - 0.004                          # behind the fingers now: reverse
+    r = move(loop, second, 3.0)
+    assert r['state'].at_target
+    assert abs(loop.sim.truth.opening_m - second) <= TOLERANCE_M
+    x = np.asarray(loop.trace.opening_m)
+    assert np.max(x - second) <= OVERSHOOT_M
+
+
+def test_obstacle_stops_a_move(description):
+    loop = make_loop(description, 'centred', initial_opening_m=0.034)
+    assert loop.controller.set_opening(0.02).success
+    result = loop.run_until_mode((Mode.STOPPED_ON_CONTACT,), 2.0)
+    assert result.state.mode == Mode.STOPPED_ON_CONTACT, result.state.detail
+    assert result.voltage_v == 0.0
+    assert loop.sim.truth.opening_m == pytest.approx(0.03, abs=2e-4)
+    assert all(loop.sim.truth.in_contact)
+
+
+def test_goal_closing_on_an_object_stalls_and_holds(description):
+    loop = make_loop(description, 'centred', initial_opening_m=0.0305, stiffness=1e5)
+    assert loop.controller.command_gripper(0.02, 10.0).success
+    loop.run(6.0, until=lambda r: loop.controller.goal_status().done)
+    status = loop.controller.goal_status()
+    assert status.done and status.stalled and not status.reached_goal
+
+
+def band_crossings(force: np.ndarray, target: float, band: float) -> int:
+    """Times the force leaves the band after first entering it (0 = entered and stayed)."""
+    inside = np.abs(force - target) <= band
+    if not inside.any():
+        return -1
+    first = int(np.argmax(inside))
+    return int(np.count_nonzero(np.diff(inside[first:].astype(int)) != 0))
+
+
+@pytest.mark.parametrize('scenario', ['centred', 'off_centre'])
+@pytest.mark.parametrize('target_n', [5.0, 12.0, 25.0])
+def test_grasp_settles_in_band_without_oscillation(description, scenario, target_n):
+    loop = make_loop(description, scenario, initial_opening_m=0.042)
+    assert loop.controller.set_force(target_n, expected_width_m=0.03).success
+    loop.run(10.0, until=lambda r: r.state.mode == Mode.HOLDING, settle_s=0.3)
+    assert loop.last.state.mode == Mode.HOLDING, loop.last.state.detail
+    truth = loop.sim.truth
+    error = abs(truth.holding_force_n - target_n)
+    assert error <= max(0.03 * target_n, 0.3), (truth.holding_force_n, target_n)
+    forces = np.asarray(loop.trace.force_n).mean(axis=1)
+    assert forces.max() <= 1.1 * target_n
+    assert band_crossings(forces, target_n, max(0.03 * target_n, 0.3)) <= 1
+
+
+def test_goal_without_obstacle_reaches_goal(description):
+    loop = make_loop(description, 'none', initial_opening_m=0.04)
+    assert loop.controller.command_gripper(0.035, 10.0).success
+    loop.run(2.0, until=lambda r: loop.controller.goal_status().done)
+    status = loop.controller.goal_status()
+    assert status.done and status.reached_goal and not status.stalled
+
+
+def test_grasp_without_expected_width_uses_the_search_speed(description):
+    loop = make_loop(description, 'centred', initial_opening_m=0.0306, stiffness=1e5)
+    assert loop.controller.set_force(25.0).success
+    assert loop.last is not None
+    loop.run(8.0, until=lambda r: r.state.mode == Mode.HOLDING, settle_s=0.3)
+    assert loop.last.state.mode == Mode.HOLDING, loop.last.state.detail
+    assert abs(loop.sim.truth.holding_force_n - 25.0) <= 0.75
+
+
+def test_stale_samples_in_the_loop_fault_and_zero_the_voltage(description):
+    loop = make_loop(description)
+    assert loop.controller.set_opening(0.05).success
+    loop.run(0.2)
+    frozen = loop.measurement
+    repeats = int(loop.controller.config.stale_timeout_s / loop.period_s) + 5
+    for _ in range(repeats):
+        result = loop.step(frozen)
+    assert result.state.mode == Mode.FAULT and result.voltage_v == 0.0
