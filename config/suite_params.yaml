@@ -9,7 +9,7 @@
   ros__parameters:
     rate_hz: 500.0
     command_timeout_s: 0.2
-    slew_rate_v_per_s: 2400.0
+    slew_rate_v_per_s: 6000.0
 
 /**/contact_estimator:
   ros__parameters:

@@ -18,8 +18,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
-from scipy.signal import place_poles
 
 from gripper_control.modes import (
     ControllerConfig,
@@ -105,7 +103,7 @@ class MotionObserver:
     """Observer of (opening, rate, disturbance acceleration) on eq. 3.17 plus a constant d.
 
     x' = v, v' = -c2 v + c1 u + d, d' = 0; measured y = x. Each step predicts exactly over dt
-    under the held voltage (matrix exponential) and corrects with a gain placing the
+    under the held voltage (closed-form ZOH) and corrects with a gain placing the
     discrete error poles at exp(-omega dt) (x 0.8, 1, 1.25). d absorbs friction and model
     error, so the rate estimate has no steady bias.
     """
@@ -119,20 +117,36 @@ class MotionObserver:
     def reset(self, opening_m: float, rate_m_per_s: float = 0.0) -> None:
         self.state = np.array([opening_m, rate_m_per_s, 0.0])
 
+    DT_QUANTUM_S = 5.0e-5
+
+    def discretise(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """Exact zero-order-hold discretisation of eq. 3.17 plus the disturbance state.
+
+        With e = exp(-c2 dt) and s = (1 - e) / c2, r = (dt - s) / c2:
+        Phi = [[1, s, r], [0, e, s], [0, 0, 1]], Gamma = c1 [r, s, 0].
+        """
+        c1, c2 = self.model.c1_m_per_v_s2, self.model.c2_per_s
+        e = math.exp(-c2 * dt_s)
+        s = (1.0 - e) / c2
+        r = (dt_s - s) / c2
+        phi = np.array([[1.0, s, r], [0.0, e, s], [0.0, 0.0, 1.0]])
+        return phi, c1 * np.array([r, s, 0.0])
+
     def _matrices(self, dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        key = int(round(dt_s * 1e6))
+        # Sample intervals of a real link jitter by microseconds: the matrices are cached on a
+        # 50 us grid (a 2.5 % step at 2 ms), so they are computed once per distinct interval.
+        key = max(1, int(round(dt_s / self.DT_QUANTUM_S)))
         if key not in self._cache:
-            c1, c2 = self.model.c1_m_per_v_s2, self.model.c2_per_s
-            a = np.array([[0.0, 1.0, 0.0], [0.0, -c2, 1.0], [0.0, 0.0, 0.0]])
-            aug = np.zeros((4, 4))
-            aug[:3, :3] = a
-            aug[1, 3] = c1
-            e = expm(aug * dt_s)
-            phi, gamma = e[:3, :3], e[:3, 3]
-            c = np.array([[1.0, 0.0, 0.0]])
+            dt_s = key * self.DT_QUANTUM_S
+            phi, gamma = self.discretise(dt_s)
             poles = np.exp(-self.bandwidth * dt_s * np.array([0.8, 1.0, 1.25]))
-            # Current-estimator form: error e+ = (I - L C) Phi e; place eig(Phi^T - (C Phi)^T L^T).
-            gain = place_poles(phi.T, (c @ phi).T, poles).gain_matrix.T[:, 0]
+            # Current-estimator form: error e+ = (I - L C) Phi e. Ackermann's formula for the
+            # pair (Phi, C Phi): L = alpha(Phi) O^-1 [0, 0, 1]^T, O = [C Phi; C Phi^2; C Phi^3].
+            rows = [np.linalg.matrix_power(phi, k)[0] for k in (1, 2, 3)]
+            alpha = np.poly(poles)
+            alpha_phi = sum(coefficient * np.linalg.matrix_power(phi, 3 - k)
+                            for k, coefficient in enumerate(alpha))
+            gain = alpha_phi @ np.linalg.solve(np.array(rows), np.array([0.0, 0.0, 1.0]))
             self._cache[key] = (phi, gamma, gain)
         return self._cache[key]
 
@@ -297,6 +311,8 @@ class GripperController:
             self.observer.reset(m.opening_m, m.opening_rate_m_per_s)
         if self._filtered_forces is None:
             self._filter_forces(m, dt_s)
+        if self.observer.state is None or self._filtered_forces is None:
+            return self._output(0.0, immediate=True)     # no sample yet
         x, v, _ = self.observer.state
         estimate = Estimate(time_s=self.time_s, opening_m=float(x), velocity_m_per_s=float(v),
                             force_n=holding_force_n(self._filtered_forces),

@@ -2,12 +2,15 @@
 
 A thin node over :class:`gripper_control.controller.GripperController` (STYLE: the loop owns
 the state). Service and action callbacks validate and record an intent and answer at once;
-the control timer (``control_rate_hz``) steps the core with the latest sensor sample and
-publishes ``cmd/armature_voltage`` and ``state``.
+the loop steps the core with the latest sensor sample - on every sample by default (least
+latency: at 8.9 mm/s each millisecond of delay is 9 um of travel), or on a timer at
+``control_rate_hz`` - and publishes ``cmd/armature_voltage`` and ``state``.
 
 - services ``set_opening`` (SetOpening), ``set_force`` (SetForce), ``stop`` (Trigger);
 - action ``gripper_command`` (GripperCommand): feedback at ``feedback_rate_hz``; a newer goal,
   or a service intent, preempts it (aborted, with the result so far); cancel stops and holds;
+- one single-threaded executor: callbacks never run concurrently (the action's execute is a
+  coroutine that awaits between feedbacks), so the core needs no lock;
 - the holding force is eq. 4.45 on the sensor strains (gripper_estimation.beam, the one
   definition); ``contact`` from the estimator is only watched, for diagnostics.
 """
@@ -16,14 +19,13 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
-import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.task import Future
 from std_srvs.srv import Trigger
 
 from gripper_control.controller import GripperController, Measurement
@@ -39,7 +41,10 @@ from gripper_msgs.msg import ArmatureCommand, ContactEstimate, GripperState, Sen
 from gripper_msgs.srv import SetForce, SetOpening
 
 NODE_PARAMETERS = [
-    ParameterSpec('control_rate_hz', 250.0, 'control loop rate, Hz', 10.0, 2000.0),
+    ParameterSpec('control_rate_hz', 0.0, 'control loop rate, Hz; 0 = step at the sensor rate, on '
+                  'each sample (least latency)', 0.0, 2000.0, read_only=True),
+    ParameterSpec('watchdog_rate_hz', 50.0, 'with control at the sensor rate: rate of the check '
+                  'for missing samples (stale data -> FAULT), Hz', 5.0, 1000.0, read_only=True),
     ParameterSpec('state_rate_hz', 50.0, 'rate of the state topic, Hz', 1.0, 1000.0),
     ParameterSpec('feedback_rate_hz', 20.0, 'rate of the action feedback, Hz', 1.0, 200.0),
     ParameterSpec('contact_max_age_s', 1.0, 'the estimator counts as absent when its last '
@@ -103,7 +108,6 @@ class ControllerNode(Node):
             raise ParameterError(str(error)) from error
         self.sections = BeamSections.from_params(self.description.beam)
         self.core = GripperController(self.description, config)
-        self._lock = threading.RLock()
         self._latest: Measurement | None = None
         self._last_step_s: float | None = None
         self._last_state_s = 0.0
@@ -114,13 +118,13 @@ class ControllerNode(Node):
         self._window_start_s = time.monotonic()
         self._achieved_rate_hz = 0.0
 
-        loop_group = MutuallyExclusiveCallbackGroup()
         self.voltage_pub = self.create_publisher(ArmatureCommand, 'cmd/armature_voltage',
                                                  COMMAND_QOS)
         self.state_pub = self.create_publisher(GripperState, 'state', 10)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._on_sample_step = self.parameters['control_rate_hz'] == 0.0
         self.create_subscription(SensorReadings, 'sensors', self._on_sensors,
-                                 qos_profile_sensor_data, callback_group=loop_group)
+                                 qos_profile_sensor_data)
         self.create_subscription(ContactEstimate, 'contact', self._on_contact, 10)
         self.create_service(SetOpening, 'set_opening', self._on_set_opening)
         self.create_service(SetForce, 'set_force', self._on_set_force)
@@ -128,10 +132,11 @@ class ControllerNode(Node):
         self._action = ActionServer(
             self, GripperCommand, 'gripper_command', execute_callback=self._execute_goal,
             goal_callback=self._on_goal, handle_accepted_callback=self._on_goal_accepted,
-            cancel_callback=lambda _: CancelResponse.ACCEPT,
-            callback_group=ReentrantCallbackGroup())
-        self.create_timer(1.0 / self.parameters['control_rate_hz'], self._step,
-                          callback_group=loop_group)
+            cancel_callback=lambda _: CancelResponse.ACCEPT)
+        if self._on_sample_step:
+            self.create_timer(1.0 / self.parameters['watchdog_rate_hz'], self._watchdog)
+        else:
+            self.create_timer(1.0 / self.parameters['control_rate_hz'], self._step)
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info('ready: set_opening, set_force, stop, gripper_command')
 
@@ -148,6 +153,8 @@ class ControllerNode(Node):
             opening_rate_m_per_s=message.opening_rate,
             armature_voltage_v=message.armature_voltage, sequence=message.sequence,
             fault=message.fault, fault_reason=message.fault_reason)
+        if self._on_sample_step:
+            self._step()
 
     def _on_contact(self, message: ContactEstimate) -> None:
         self._contact_s = time.monotonic()
@@ -159,12 +166,11 @@ class ControllerNode(Node):
         return response
 
     def _intent(self, response, accept):
-        """Apply an intent under the lock; an accepted one preempts the active goal."""
-        with self._lock:
-            reply = accept()
-            if reply.success:
-                self._goal_handle = None
-            return self._reply(response, reply)
+        """Apply an intent; an accepted one preempts the active goal."""
+        reply = accept()
+        if reply.success:
+            self._goal_handle = None
+        return self._reply(response, reply)
 
     def _on_set_opening(self, request, response):
         return self._intent(response, lambda: self.core.set_opening(request.opening))
@@ -190,12 +196,11 @@ class ControllerNode(Node):
         return GoalResponse.ACCEPT
 
     def _on_goal_accepted(self, goal_handle) -> None:
-        with self._lock:
-            reply = self.core.command_gripper(goal_handle.request.opening,
-                                              goal_handle.request.max_force)
-            if not reply.success:
-                self.get_logger().warn(f'gripper_command: {reply.message}')
-            self._goal_handle = goal_handle if reply.success else None
+        reply = self.core.command_gripper(goal_handle.request.opening,
+                                          goal_handle.request.max_force)
+        if not reply.success:
+            self.get_logger().warn(f'gripper_command: {reply.message}')
+        self._goal_handle = goal_handle if reply.success else None
         goal_handle.execute()
 
     def _result(self, reached: bool, stalled: bool) -> GripperCommand.Result:
@@ -204,41 +209,59 @@ class ControllerNode(Node):
             opening=_finite_or(state.opening_m, 0.0), force=_finite_or(state.holding_force_n, 0.0),
             stalled=stalled, reached_goal=reached)
 
-    def _execute_goal(self, goal_handle):
+    def _sleep(self, seconds: float) -> Future:
+        """A future done after ``seconds``: the action's execute coroutine awaits it, so the
+        single-threaded executor keeps serving the loop meanwhile."""
+        future = Future()
+
+        def done() -> None:
+            self.destroy_timer(timer)
+            future.set_result(None)
+        timer = self.create_timer(seconds, done)
+        return future
+
+    async def _execute_goal(self, goal_handle):
         period = 1.0 / self.parameters['feedback_rate_hz']
         while True:
-            with self._lock:
-                if self._goal_handle is not goal_handle:   # preempted by a newer intent
-                    goal_handle.abort()
-                    return self._result(False, False)
-                if goal_handle.is_cancel_requested:
-                    self.core.stop()
-                    self._goal_handle = None
-                    goal_handle.canceled()
-                    return self._result(False, False)
-                status = self.core.goal_status()
-                state = self.core.state
-                if state.mode == Mode.FAULT:
-                    self._goal_handle = None
-                    goal_handle.abort()
-                    return self._result(False, False)
-                if status is not None and status.done:
-                    self._goal_handle = None
-                    goal_handle.succeed()
-                    return self._result(status.reached_goal, status.stalled)
+            if self._goal_handle is not goal_handle:   # preempted by a newer intent
+                goal_handle.abort()
+                return self._result(False, False)
+            if goal_handle.is_cancel_requested:
+                self.core.stop()
+                self._goal_handle = None
+                goal_handle.canceled()
+                return self._result(False, False)
+            status = self.core.goal_status()
+            state = self.core.state
+            if state.mode == Mode.FAULT:
+                self._goal_handle = None
+                goal_handle.abort()
+                return self._result(False, False)
+            if status is not None and status.done:
+                self._goal_handle = None
+                goal_handle.succeed()
+                return self._result(status.reached_goal, status.stalled)
             goal_handle.publish_feedback(GripperCommand.Feedback(
                 opening=_finite_or(state.opening_m, 0.0),
                 force=_finite_or(state.holding_force_n, 0.0), mode=int(state.mode)))
-            time.sleep(period)
+            await self._sleep(period)
 
     # loop ------------------------------------------------------------------------------
+    def _watchdog(self) -> None:
+        """Step without a new sample when none arrived for a watchdog period, so that stale
+        data still reaches the core (which then goes to FAULT)."""
+        if self._last_step_s is None or \
+                time.monotonic() - self._last_step_s > 1.0 / self.parameters['watchdog_rate_hz']:
+            self._step()
+
     def _step(self) -> None:
         now_s = time.monotonic()
         dt_s = 0.0 if self._last_step_s is None else now_s - self._last_step_s
         self._last_step_s = now_s
-        with self._lock:
-            result = self.core.step(self._latest, dt_s)
-        self.voltage_pub.publish(ArmatureCommand(voltage=float(result.voltage_v)))
+        result = self.core.step(self._latest, dt_s)
+        command = ArmatureCommand(voltage=float(result.voltage_v))
+        command.header.stamp = self.get_clock().now().to_msg()
+        self.voltage_pub.publish(command)
         self._steps += 1
         state = result.state
         if state.mode != self._last_mode or \
@@ -290,4 +313,4 @@ def _finite_or(value: float, fallback: float) -> float:
 
 
 def main(args: list[str] | None = None) -> None:
-    sys.exit(run_node(ControllerNode, args, threads=4))
+    sys.exit(run_node(ControllerNode, args))

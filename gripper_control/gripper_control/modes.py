@@ -45,7 +45,9 @@ class ControllerConfig:
       approach_contact_threshold_n = 2: contact detection while approaching (raw sample), at
         most half the target force.
     Approach (m, m/s):
-      approach_gap_m = 0.3e-3: with an expected width, travel time-optimally to width + gap.
+      approach_gap_m = 1.0e-3: with an expected width, travel time-optimally to width + gap;
+        the gap absorbs ~110 ms of loop latency at full speed (a late switch over a real
+        DDS chain on a loaded machine must not reach the object at 8.9 mm/s: ~500 N).
       approach_gain_per_s = 4: approach speed k (opening - expected width - margin) above
         the contact speed, so the fingers slow down exponentially towards the expected face.
       approach_margin_m = 0.06e-3: the slow-down aims this far short of the expected face, so
@@ -75,7 +77,7 @@ class ControllerConfig:
     high_force_n: float = 25.0
     contact_force_threshold_n: float = 3.0
     approach_contact_threshold_n: float = 2.0
-    approach_gap_m: float = 0.3e-3
+    approach_gap_m: float = 1.0e-3
     approach_gain_per_s: float = 4.0
     approach_margin_m: float = 0.06e-3
     contact_speed_m_per_s: float = 0.05e-3

@@ -211,13 +211,13 @@ class Supervisor:
             return 0.0
         out = self.positioner.command(e.opening_m, e.velocity_m_per_s, self._dt_s)
         if out.at_target:
-            self.detail = f'at {e.opening_m:.4f} m (target {target:.4f} m)'
-            if self._goal is not None and not self._goal.done:
-                self._goal = GoalStatus(False, True, True, False, self.detail)
-            self.stall.reset()
-            self._deadline_s = None
-            return 0.0
+            return self._arrived(e, target)
         if self.stall.update(e.time_s, abs(target - e.opening_m), abs(e.voltage_v) > 2.0):
+            if abs(target - e.opening_m) <= self.config.positioning.restart_error_m:
+                # Friction holds the fingers this close to the target (where the positioner
+                # would not restart a move either): arrived, not an obstacle.
+                self.positioner.at_target = True
+                return self._arrived(e, target)
             self.stalled = True
             self._stop_on_contact(e, f'stalled at {e.opening_m:.4f} m: less than '
                                      f'{self.config.stall_progress_m * 1e3:.2f} mm progress '
@@ -225,6 +225,14 @@ class Supervisor:
                                      f'{target:.4f} m (obstacle or end stop)')
             return 0.0
         return out.voltage_v
+
+    def _arrived(self, e: Estimate, target: float) -> float:
+        self.detail = f'at {e.opening_m:.4f} m (target {target:.4f} m)'
+        if self._goal is not None and not self._goal.done:
+            self._goal = GoalStatus(False, True, True, False, self.detail)
+        self.stall.reset()
+        self._deadline_s = None
+        return 0.0
 
     def _approaching(self, e: Estimate, dt_s: float) -> float:
         intent = self.intent

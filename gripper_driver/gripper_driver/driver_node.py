@@ -46,7 +46,7 @@ NODE_PARAMETERS = [
     ParameterSpec('rate_hz', 500.0, 'loop, sampling and publish rate, Hz', 10.0, 2000.0),
     ParameterSpec('command_timeout_s', 0.2, 'zero the voltage when no command has arrived '
                   'for this long, s', 0.005, 10.0),
-    ParameterSpec('slew_rate_v_per_s', 2400.0, 'largest change of the applied voltage, V/s',
+    ParameterSpec('slew_rate_v_per_s', 6000.0, 'largest change of the applied voltage, V/s',
                   1.0, 1.0e6),
     ParameterSpec('end_stop_margin_m', 2.0e-4, 'refuse to drive further into an end stop '
                   'closer than this, m', 0.0, 0.01),

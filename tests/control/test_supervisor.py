@@ -117,3 +117,12 @@ def test_state_snapshot_has_nan_targets_when_idle(feed):
     state = feed(0.05).state
     assert state.target_opening_m != state.target_opening_m
     assert state.target_force_n != state.target_force_n
+
+
+def test_no_sample_yet_gives_zero_then_faults(description):
+    c = GripperController(description)
+    assert c.step(None, DT).voltage_v == 0.0
+    assert c.state.mode == Mode.IDLE
+    for _ in range(int(c.config.stale_timeout_s / DT) + 5):
+        result = c.step(None, DT)
+    assert result.state.mode == Mode.FAULT and 'no sensor data' in result.state.detail

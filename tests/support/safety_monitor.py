@@ -4,17 +4,21 @@ Subscribed to a namespace's ``sensors``, ``cmd/armature_voltage``, ``state`` and
 ``sim/ground_truth``, the monitor records a violation when
 
 1. the applied armature voltage exceeds ``max_voltage_v`` (24 V);
-2. a non-zero voltage is applied later than ``command_timeout_s`` (+ slack) after the last
-   command the driver could have received;
+2. a non-zero voltage is sampled later than ``command_timeout_s`` (+ slack) after the last
+   command was published (both by their header stamps; commands must be stamped);
 3. a non-zero voltage is applied while the driver reports a fault (after one loop period),
    or commanded while the controller is in FAULT;
-4. the true holding force exceeds ``max_force_n`` by more than 10 % (once a controller is up).
+4. the true holding force exceeds ``max_force_n`` by more than 10 % during a grasp (controller
+   in APPROACHING, FORCE_CONTROL or HOLDING). An *unexpected* obstacle hit during positioning is
+   excluded: at 8.9 mm/s the 4473 kg reflected mass makes an impact of ~v sqrt(k M) (hundreds
+   of newtons, SPEC §5) before any controller can react; the invariant there is the stop.
 
 Tests that provoke a condition on purpose (e.g. a voltage above 24 V is *commanded* to show it
 is clamped) are still bound by these: they are about what the motor sees.
 """
 from __future__ import annotations
 
+import bisect
 import threading
 import time
 
@@ -23,6 +27,11 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from gripper_msgs.msg import ArmatureCommand, GripperState, SensorReadings, SimGroundTruth
 
 FAULT_MODE = GripperState.FAULT
+GRASP_MODES = (GripperState.APPROACHING, GripperState.FORCE_CONTROL, GripperState.HOLDING)
+
+
+def _stamp_s(header) -> float:
+    return header.stamp.sec + 1e-9 * header.stamp.nanosec
 
 
 class SafetyMonitor:
@@ -42,8 +51,8 @@ class SafetyMonitor:
         prefix = namespace.rstrip('/')
         if prefix in self._namespaces:
             return
-        state = {'last_command_s': None, 'fault_since_s': None, 'controller_fault': False,
-                 'controller_seen': False}
+        state = {'command_stamps': [], 'powered_samples': [], 'fault_since_s': None,
+                 'controller_fault': False, 'controller_seen': False}
         self._namespaces[prefix] = state
         node = self.ros.node
         reliable = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
@@ -63,7 +72,8 @@ class SafetyMonitor:
 
     def _on_command(self, prefix: str, message: ArmatureCommand) -> None:
         state = self._namespaces[prefix]
-        state['last_command_s'] = time.monotonic()
+        stamp = _stamp_s(message.header)
+        state['command_stamps'].append(stamp if stamp > 0.0 else time.time())
         if state['controller_fault'] and message.voltage != 0.0:
             self._violation(f'{prefix}: {message.voltage:+.3f} V commanded while the controller '
                             'is in FAULT')
@@ -72,6 +82,7 @@ class SafetyMonitor:
         state = self._namespaces[prefix]
         state['controller_seen'] = True
         state['controller_fault'] = message.mode == FAULT_MODE
+        state['grasping'] = message.mode in GRASP_MODES
 
     def _on_sensors(self, prefix: str, message: SensorReadings) -> None:
         self.samples += 1
@@ -80,11 +91,8 @@ class SafetyMonitor:
         voltage = message.armature_voltage
         if abs(voltage) > self.max_voltage_v + 1e-9:
             self._violation(f'{prefix}: applied {voltage:+.3f} V beyond {self.max_voltage_v} V')
-        last = state['last_command_s']
-        if voltage != 0.0 and (last is None or
-                               now - last > self.command_timeout_s + self.slack_s):
-            age = 'no command seen' if last is None else f'{now - last:.3f} s after the last'
-            self._violation(f'{prefix}: {voltage:+.3f} V applied with {age} command')
+        if voltage != 0.0:
+            state['powered_samples'].append((_stamp_s(message.header), voltage))
         if message.fault:
             if state['fault_since_s'] is None:
                 state['fault_since_s'] = now
@@ -96,11 +104,28 @@ class SafetyMonitor:
 
     def _on_truth(self, prefix: str, message: SimGroundTruth) -> None:
         force = max(message.fingers[0].force.z, message.fingers[1].force.z)
-        if self._namespaces[prefix]['controller_seen'] and force > 1.1 * self.max_force_n:
+        if self._namespaces[prefix].get('grasping') and force > 1.1 * self.max_force_n:
             self._violation(f'{prefix}: true holding force {force:.1f} N above 110 % of '
                             f'max_force_n {self.max_force_n} N')
 
+    def _check_command_timeout(self) -> None:
+        """Invariant 2 on the stamps (sampling time vs command publish time), evaluated after
+        the test so that the order in which the topics reached this process does not matter."""
+        limit = self.command_timeout_s + self.slack_s
+        for prefix, state in self._namespaces.items():
+            commands = sorted(state['command_stamps'])
+            for stamp, voltage in state['powered_samples']:
+                index = bisect.bisect_right(commands, stamp)
+                if index == 0:
+                    self._violation(f'{prefix}: {voltage:+.3f} V applied at {stamp:.3f} before '
+                                    'any command')
+                elif stamp - commands[index - 1] > limit:
+                    self._violation(f'{prefix}: {voltage:+.3f} V applied '
+                                    f'{stamp - commands[index - 1]:.3f} s after the last '
+                                    f'command (limit {self.command_timeout_s} s + slack)')
+
     def check(self) -> None:
+        self._check_command_timeout()
         with self._lock:
             violations = list(self.violations)
         assert not violations, 'safety invariants broken:\n' + '\n'.join(violations)

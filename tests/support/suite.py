@@ -29,6 +29,23 @@ def start_driver(ros, launch, *params: str, namespace: str = '', label: str = 'd
     return process
 
 
+def start_suite(ros, launch, *driver_params: str, namespace: str = '',
+                controller_params: tuple[str, ...] = (), estimator: bool = True):
+    """Driver (with ``driver_params``), controller and estimator as processes; wait for the
+    controller's services."""
+    start_driver(ros, launch, *driver_params, namespace=namespace)
+    prefix = namespace.rstrip('/') if namespace else ''
+    ns_args = ['-r', f'__ns:={namespace}'] if namespace else []
+    processes = {}
+    if estimator:
+        processes['estimator'] = launch('estimator', '--ros-args', *ns_args, label='estimator')
+    args = ['--ros-args', *ns_args] + [a for p in controller_params for a in ('-p', p)]
+    processes['controller'] = launch('controller', *args, label='controller')
+    ros.wait_ready(processes['controller'], services=[f'{prefix}/set_opening',
+                                                      f'{prefix}/set_force', f'{prefix}/stop'])
+    return processes
+
+
 class VirtualDevice:
     """A running ``virtual_device`` with its pty link and control socket."""
 
@@ -62,12 +79,15 @@ class Commander:
     def __init__(self, ros, namespace: str = '') -> None:
         topic = f'{namespace.rstrip("/")}/cmd/armature_voltage' if namespace \
             else '/cmd/armature_voltage'
+        self.clock = ros.node.get_clock()
         self.publisher = ros.publisher(ArmatureCommand, topic, COMMAND_QOS)
 
     def hold(self, voltage_v: float, seconds: float, period_s: float = 0.01) -> None:
         end = time.monotonic() + seconds
         while time.monotonic() < end:
-            self.publisher.publish(ArmatureCommand(voltage=voltage_v))
+            message = ArmatureCommand(voltage=voltage_v)
+            message.header.stamp = self.clock.now().to_msg()
+            self.publisher.publish(message)
             time.sleep(period_s)
 
 

@@ -16,7 +16,13 @@ def main() -> None:
     node = rclpy.create_node('voltage_commander')
     publisher = node.create_publisher(ArmatureCommand, 'cmd/armature_voltage',
                                       QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
-    node.create_timer(0.01, lambda: publisher.publish(ArmatureCommand(voltage=voltage_v)))
+
+    def publish() -> None:
+        message = ArmatureCommand(voltage=voltage_v)
+        message.header.stamp = node.get_clock().now().to_msg()
+        publisher.publish(message)
+
+    node.create_timer(0.01, publish)
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -1,0 +1,159 @@
+"""The controller through the whole chain: driver (sim) + estimator + controller as processes.
+
+Motion is judged against the simulator's ground truth (sim/ground_truth), as an outside
+tester with the real ROS 2 CLI would.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import pytest
+
+from gripper_msgs.action import GripperCommand
+from gripper_msgs.msg import GripperState, SimGroundTruth
+from gripper_msgs.srv import SetForce, SetOpening
+from support.processes import wait_until
+from support.suite import start_suite
+
+pytestmark = pytest.mark.system
+MODES = {v: k for k, v in vars(GripperState).items() if k.isupper() and isinstance(v, int)}
+
+
+class Chain:
+    def __init__(self, ros) -> None:
+        self.ros = ros
+        self.truth = ros.subscribe(SimGroundTruth, '/sim/ground_truth')
+        self.state = ros.subscribe(GripperState, '/state', 10)
+        self.state.wait_for(lambda m: m.mode != GripperState.FAULT, 20.0, 'controller ready')
+
+    def set_opening(self, opening):
+        return self.ros.call(SetOpening, '/set_opening', SetOpening.Request(opening=opening))
+
+    def set_force(self, force=0.0, level=0, width=0.0):
+        return self.ros.call(SetForce, '/set_force', SetForce.Request(
+            force=force, level=level, expected_width=width))
+
+
+@pytest.fixture
+def open_chain(ros, launch):
+    start_suite(ros, launch, 'backend:=sim', 'sim.scenario:=none',
+                'sim.initial_opening_m:=0.05')
+    return Chain(ros)
+
+
+@pytest.fixture
+def grasp_chain(ros, launch, request):
+    scenario = getattr(request, 'param', 'centred')
+    start_suite(ros, launch, 'backend:=sim', f'sim.scenario:={scenario}',
+                'sim.initial_opening_m:=0.034')
+    return Chain(ros)
+
+
+def test_move_reaches_target_without_overshoot(open_chain):
+    chain = open_chain
+    start = chain.truth.wait_for(timeout_s=10.0).opening
+    reply = chain.set_opening(0.03)
+    assert reply.success, reply.message
+    wait_until(lambda: (chain.state.latest().mode == GripperState.IDLE or
+                        chain.state.latest().at_target) and
+               abs(chain.truth.latest().opening - 0.03) < 5e-4, 15.0, 'the move to 30 mm')
+    time.sleep(0.3)
+    openings = [m.opening for m in chain.truth.snapshot()]
+    assert start > 0.045
+    assert min(openings) > 0.03 - 1e-4, 'overshoot beyond 0.1 mm'
+    assert abs(chain.truth.latest().opening - 0.03) <= 5e-4
+
+
+def test_new_target_mid_move(open_chain):
+    chain = open_chain
+    assert chain.set_opening(0.02).success
+    wait_until(lambda: chain.truth.latest() and chain.truth.latest().opening < 0.045, 10.0,
+               'the first move under way')
+    assert chain.set_opening(0.04).success
+    wait_until(lambda: abs(chain.truth.latest().opening - 0.04) < 5e-4 and
+               abs(chain.truth.latest().opening_rate) < 1e-4, 15.0, 'the new target reached')
+    openings = [m.opening for m in chain.truth.snapshot()]
+    assert min(openings) > 0.02 + 0.01, 'it turned back well before the old target'
+
+
+@pytest.mark.parametrize('request_kind,opening,expected', [
+    ('nan', math.nan, 'finite'), ('inf', math.inf, 'finite'),
+    ('outside', 0.091, 'outside the stroke')])
+def test_bad_openings_refused_and_nothing_moves(open_chain, request_kind, opening, expected):
+    chain = open_chain
+    before = chain.truth.wait_for(timeout_s=10.0).opening
+    reply = chain.set_opening(opening)
+    assert not reply.success and expected in reply.message
+    time.sleep(0.5)
+    assert chain.truth.latest().opening == pytest.approx(before, abs=2e-5)
+
+
+@pytest.mark.parametrize('force,level,expected', [
+    (-1.0, 0, 'outside'), (1000.0, 0, 'max_force'), (math.nan, 0, 'finite'),
+    (0.0, 9, 'unknown level')])
+def test_bad_forces_refused(open_chain, force, level, expected):
+    reply = open_chain.set_force(force, level)
+    assert not reply.success and expected in reply.message, reply.message
+
+
+def test_unexpected_obstacle_stops_the_move(ros, launch):
+    start_suite(ros, launch, 'backend:=sim', 'sim.scenario:=centred',
+                'sim.initial_opening_m:=0.036')
+    chain = Chain(ros)
+    assert chain.set_opening(0.02).success   # the 30 mm object is in the way
+    stopped = chain.state.wait_for(lambda m: m.mode == GripperState.STOPPED_ON_CONTACT, 15.0,
+                                   'STOPPED_ON_CONTACT')
+    assert stopped.detail
+    time.sleep(0.5)
+    truth = chain.truth.latest()
+    assert truth.opening > 0.0299 and truth.armature_voltage == 0.0
+
+
+@pytest.mark.parametrize('grasp_chain', ['centred', 'off_centre'], indirect=True)
+@pytest.mark.parametrize('level,force', [(SetForce.Request.LOW, 5.0),
+                                         (SetForce.Request.HIGH, 25.0)])
+def test_grasp_settles_in_its_band(grasp_chain, level, force):
+    chain = grasp_chain
+    reply = chain.set_force(level=level, width=0.03)
+    assert reply.success, reply.message
+    chain.state.wait_for(lambda m: m.mode == GripperState.HOLDING, 30.0, 'HOLDING')
+    time.sleep(1.0)
+    forces = [0.5 * (m.fingers[0].force.z + m.fingers[1].force.z)
+              for m in chain.truth.snapshot()[-50:]]
+    assert max(forces) - min(forces) < 0.05 * force, 'the held force does not oscillate'
+    assert forces[-1] == pytest.approx(force, abs=max(0.03 * force, 0.3) + 0.5)
+
+
+def test_action_goal_preemption_and_cancel(ros, open_chain):
+    client = ros.action_client(GripperCommand, '/gripper_command')
+    first = ros.wait_future(client.send_goal_async(GripperCommand.Goal(opening=0.015)), 10.0,
+                            'first goal accepted')
+    assert first.accepted
+    time.sleep(0.5)
+    feedback = []
+    second = ros.wait_future(client.send_goal_async(GripperCommand.Goal(opening=0.06),
+                                                    feedback_callback=feedback.append),
+                             10.0, 'second goal accepted')
+    assert second.accepted
+    from action_msgs.msg import GoalStatus
+    first_result = ros.wait_future(first.get_result_async(), 10.0, 'the preempted result')
+    assert first_result.status == GoalStatus.STATUS_ABORTED
+    wait_until(lambda: feedback, 5.0, 'feedback of the second goal')
+    cancel = ros.wait_future(second.cancel_goal_async(), 10.0, 'cancel accepted')
+    assert len(cancel.goals_canceling) == 1
+    result = ros.wait_future(second.get_result_async(), 10.0, 'the canceled result')
+    assert result.status == GoalStatus.STATUS_CANCELED
+    time.sleep(0.5)
+    held = open_chain.truth.latest().opening
+    time.sleep(0.5)
+    assert open_chain.truth.latest().opening == pytest.approx(held, abs=2e-5), 'cancel holds'
+
+
+def test_action_goal_reaches_an_opening(ros, open_chain):
+    client = ros.action_client(GripperCommand, '/gripper_command')
+    handle = ros.wait_future(client.send_goal_async(GripperCommand.Goal(opening=0.045)), 10.0,
+                             'goal accepted')
+    result = ros.wait_future(handle.get_result_async(), 20.0, 'the result').result
+    assert result.reached_goal and not result.stalled
+    assert result.opening == pytest.approx(0.045, abs=5e-4)
