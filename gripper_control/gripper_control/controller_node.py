@@ -167,6 +167,10 @@ class ControllerNode(Node):
 
     def _intent(self, response, accept):
         """Apply an intent; an accepted one preempts the active goal."""
+        if self._latest is None:
+            response.success = False
+            response.message = 'refused: no sensor data yet (is the driver running?)'
+            return response
         reply = accept()
         if reply.success:
             self._goal_handle = None
@@ -188,6 +192,8 @@ class ControllerNode(Node):
     def _on_goal(self, goal) -> GoalResponse:
         _, reason = validate_opening_intent(goal.opening, goal.max_force,
                                             self.description.stroke, self.core.config)
+        if reason is None and self._latest is None:
+            reason = 'no sensor data yet'
         if reason is None and self.core.state.mode == Mode.FAULT:
             reason = 'the controller is in FAULT'
         if reason:

@@ -25,7 +25,8 @@ class Chain:
         self.ros = ros
         self.truth = ros.subscribe(SimGroundTruth, '/sim/ground_truth')
         self.state = ros.subscribe(GripperState, '/state', 10)
-        self.state.wait_for(lambda m: m.mode != GripperState.FAULT, 20.0, 'controller ready')
+        self.state.wait_for(lambda m: m.mode == GripperState.IDLE and math.isfinite(m.opening),
+                            20.0, 'the controller idle with sensor data')
 
     def set_opening(self, opening):
         return self.ros.call(SetOpening, '/set_opening', SetOpening.Request(opening=opening))
@@ -107,7 +108,8 @@ def test_unexpected_obstacle_stops_the_move(ros, launch):
     assert stopped.detail
     time.sleep(0.5)
     truth = chain.truth.latest()
-    assert truth.opening > 0.0299 and truth.armature_voltage == 0.0
+    # stopped at the 30 mm object (pressed in by the impact, F/k), far from the 20 mm target
+    assert truth.opening > 0.029 and truth.armature_voltage == 0.0
 
 
 @pytest.mark.parametrize('grasp_chain', ['centred', 'off_centre'], indirect=True)
