@@ -47,5 +47,8 @@ test: setup lint
 unit: setup
 	$(VPY) -m pytest tests -q --timeout=$(TEST_TIMEOUT_S) -m "not system"
 
+demo: setup
+	$(VENV)/bin/gripper demo --figure out/demo.png
+
 clean:
 	rm -rf build $(VENV)

@@ -54,6 +54,9 @@ def build_parser() -> argparse.ArgumentParser:
     echo.add_argument('--count', type=int, default=0, help='stop after N messages')
     echo.add_argument('--every', type=int, default=1, help='print one message in N')
     commands.add_parser('status', help='which nodes are alive; mode, opening, force, faults')
+    demo = commands.add_parser('demo', help='bring the suite up on the virtual device and run a '
+                               'scripted grasping session')
+    demo.add_argument('--figure', default='out/demo.png', help='figure of the run (PNG)')
     record = commands.add_parser('record', help='record the suite\'s topics to MCAP')
     record.add_argument('file')
     record.add_argument('--duration', type=finite_float, default=0.0,
@@ -72,6 +75,11 @@ def main(argv: list[str] | None = None) -> None:
         if args.backend == 'serial' and not args.port:
             parser.error('--backend serial needs --port DEV')
         sys.exit(run_suite(options))
+    if args.command == 'demo':
+        import pathlib
+
+        from gripper_control.demo import run_demo
+        sys.exit(run_demo(pathlib.Path(args.figure)))
     if args.command == 'set-force' and (args.force is None) == (args.level is None):
         parser.error('give a force in N or --level low|medium|high (one of them)')
     from gripper_control.cli_client import SuiteClient, SuiteNotRunning
