@@ -1,0 +1,104 @@
+"""The `gripper` command as a user runs it: up, set-opening, refusals, status, record, replay."""
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+
+import pytest
+
+from gripper_msgs.msg import GripperState
+from support.processes import executable, wait_until
+
+pytestmark = pytest.mark.system
+NAMESPACE = '/cli_test'
+
+
+def gripper(*args: str, timeout_s: float = 40.0) -> subprocess.CompletedProcess:
+    return subprocess.run([executable('gripper'), '--namespace', NAMESPACE, '--timeout', '8',
+                           *args], capture_output=True, text=True, timeout=timeout_s)
+
+
+def test_no_suite_running_is_a_clear_error_not_a_hang():
+    result = gripper('set-opening', '0.03')
+    assert result.returncode == 3
+    assert 'is the suite running' in result.stderr
+
+
+@pytest.mark.parametrize('args,message', [(('set-opening', 'nan'), 'not a finite number'),
+                                          (('set-opening', 'abc'), 'not a number'),
+                                          (('set-force',), 'give a force'),
+                                          (('set-force', '5', '--level', 'low'), 'one of them')])
+def test_bad_arguments_exit_2(args, message):
+    result = gripper(*args)
+    assert result.returncode == 2 and message in result.stderr
+
+
+@pytest.fixture(scope='module')
+def suite(tmp_path_factory):
+    from support.processes import ManagedProcess
+    process = ManagedProcess('gripper-up', [executable('gripper'), '--namespace', NAMESPACE, 'up',
+                                            '--backend', 'sim', '--scenario', 'centred'],
+                             log_dir=tmp_path_factory.mktemp('up'))
+    try:
+        wait_until(lambda: gripper('status', timeout_s=20).returncode == 0 or
+                   not process.alive(), 60.0, 'gripper up to serve')
+        assert process.alive(), process.log()
+        yield process
+    finally:
+        process.stop(timeout_s=20.0)
+
+
+def test_status_lists_the_nodes(suite):
+    result = gripper('status')
+    assert result.returncode == 0, result.stderr
+    for node in ('gripper_driver', 'gripper_controller', 'contact_estimator'):
+        assert f'{node}' in result.stdout
+    assert 'NOT RUNNING' not in result.stdout
+
+
+def test_set_opening_moves_and_refusals_are_shown(ros, suite):
+    states = ros.subscribe(GripperState, f'{NAMESPACE}/state', 10)
+    states.wait_for(lambda m: m.mode == GripperState.IDLE, 30.0, 'the controller idle')
+    result = gripper('set-opening', '0.06')
+    assert result.returncode == 0, result.stderr
+    assert 'moving to 0.0600 m' in result.stdout
+    states.wait_for(lambda m: m.at_target and abs(m.opening - 0.06) < 5e-4, 20.0, 'at 6 cm')
+    refused = gripper('set-opening', '0.5')
+    assert refused.returncode == 1
+    assert 'outside the stroke' in refused.stderr
+
+
+def test_echo_prints_messages(suite):
+    result = gripper('echo', 'state', '--count', '3')
+    assert result.returncode == 0, result.stderr
+    assert len(result.stdout.strip().splitlines()) == 3
+
+
+def test_record_and_replay(suite, tmp_path):
+    path = tmp_path / 'run.mcap'
+    result = gripper('record', str(path), '--duration', '3')
+    assert result.returncode == 0, result.stderr
+    assert f'{NAMESPACE}/sensors:' in result.stdout
+    counts = {line.split(':')[0].strip(): int(line.split(':')[1].split()[0])
+              for line in result.stdout.splitlines() if line.startswith('  /')}
+    assert counts[f'{NAMESPACE}/sensors'] > 100 and counts[f'{NAMESPACE}/state'] > 10
+    from mcap_ros2.reader import read_ros2_messages
+    topics = {m.channel.topic for m in read_ros2_messages(str(path))}
+    assert {f'{NAMESPACE}/sensors', f'{NAMESPACE}/contact', f'{NAMESPACE}/state'} <= topics
+    replay = subprocess.run([sys.executable, '-m', 'gripper_estimation.replay', str(path),
+                             '--every', '1000'], capture_output=True, text=True, timeout=120)
+    assert replay.returncode == 0, replay.stderr
+    assert 'sensor samples replayed with method model' in replay.stdout
+
+
+def test_ctrl_c_stops_every_process(tmp_path):
+    from support.processes import ManagedProcess
+    process = ManagedProcess('gripper-up-2', [executable('gripper'), '--namespace', '/cli_stop',
+                                              'up', '--backend', 'sim'], log_dir=tmp_path)
+    time.sleep(6.0)
+    assert process.stop(timeout_s=20.0) == 0
+    log = process.log()
+    assert 'all processes stopped' in log
+    left = subprocess.run(['pgrep', '-f', '__ns:=/cli_stop'], capture_output=True, text=True)
+    assert left.stdout.strip() == '', 'no node of the suite is left running'
