@@ -21,7 +21,7 @@ import math
 import sys
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
@@ -33,6 +33,7 @@ from gripper_control.force_control import ForceControlConfig
 from gripper_control.modes import ControllerConfig, Mode, validate_opening_intent
 from gripper_control.time_optimal import PositioningConfig
 from gripper_driver.description import ParameterSpec
+from gripper_driver.diagnostics import publish_status
 from gripper_driver.node_runner import run_node
 from gripper_driver.parameters import DeclaredParameters, ParameterError
 from gripper_estimation.beam import BeamSections, finger_holding_forces_n
@@ -308,10 +309,7 @@ class ControllerNode(Node):
                   'control_rate_hz_achieved': round(self._achieved_rate_hz, 1),
                   'voltage_v': round(state.voltage_v, 3),
                   'estimator_age_s': 'never' if estimator_age is None else round(estimator_age, 3)}
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        array = DiagnosticArray(status=[status])
-        array.header.stamp = self.get_clock().now().to_msg()
-        self.diagnostics_pub.publish(array)
+        publish_status(self, self.diagnostics_pub, status, values)
 
 
 def _finite_or(value: float, fallback: float) -> float:

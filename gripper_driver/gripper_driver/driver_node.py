@@ -18,7 +18,7 @@ import math
 import sys
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import State, TransitionCallbackReturn
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
@@ -33,6 +33,7 @@ from gripper_driver.calibration import (
     strain_code_limits,
 )
 from gripper_driver.description import ParameterSpec
+from gripper_driver.diagnostics import publish_status
 from gripper_driver.fault_monitor import FaultConfig, SensorFaultMonitor
 from gripper_driver.node_runner import run_node
 from gripper_driver.parameters import DeclaredParameters, ParameterError
@@ -318,10 +319,7 @@ class DriverNode(LifecycleNode):
                 status.level, status.message = DiagnosticStatus.OK, 'idle: no command'
             else:
                 status.level, status.message = DiagnosticStatus.OK, 'ok'
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        array = DiagnosticArray(status=[status])
-        array.header.stamp = self.get_clock().now().to_msg()
-        self.diagnostics_pub.publish(array)
+        publish_status(self, self.diagnostics_pub, status, values)
 
 
 def main(args: list[str] | None = None) -> None:

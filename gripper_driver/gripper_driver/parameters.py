@@ -39,6 +39,13 @@ def _descriptor(spec: ParameterSpec, read_only: bool) -> ParameterDescriptor:
     return descriptor
 
 
+def _coerce(spec: ParameterSpec, value: Any) -> Any:
+    """An integer given for a float parameter (``-p rate_hz:=500``) is that float."""
+    if isinstance(spec.default, float) and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
 class DeclaredParameters:
     """The parameters of one node: declared once, checked at start-up and on every change.
 
@@ -75,10 +82,7 @@ class DeclaredParameters:
             except Exception as error:  # rclpy's range and type exceptions differ per case
                 problems.append(f'{name}: {error}')
                 continue
-            value = parameter.value
-            if isinstance(spec.default, float) and isinstance(value, int) and \
-                    not isinstance(value, bool):
-                value = float(value)
+            value = _coerce(spec, parameter.value)
             reason = spec.check(value)
             if reason:
                 problems.append(f'{reason} (allowed {self._allowed(spec)})')
@@ -104,10 +108,7 @@ class DeclaredParameters:
                     successful=False,
                     reason=f'{parameter.name} is {what} and read-only at run time; set it in a '
                            'params file at start-up')
-            value = parameter.value
-            if isinstance(spec.default, float) and isinstance(value, int) and \
-                    not isinstance(value, bool):
-                value = float(value)
+            value = _coerce(spec, parameter.value)
             reason = spec.check(value)
             if reason:
                 return SetParametersResult(
@@ -118,10 +119,8 @@ class DeclaredParameters:
         changed = set()
         for parameter in parameters:
             if parameter.name in self._specs:
-                value = parameter.value
-                if isinstance(self._specs[parameter.name].default, float):
-                    value = float(value)
-                self.values[parameter.name] = value
+                self.values[parameter.name] = _coerce(self._specs[parameter.name],
+                                                      parameter.value)
                 changed.add(parameter.name)
         for listener in self._listeners:
             listener(changed)

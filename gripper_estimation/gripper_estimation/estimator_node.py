@@ -39,7 +39,7 @@ from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
@@ -48,6 +48,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_
 from std_srvs.srv import Trigger
 
 from gripper_driver.description import GripperDescription, ParameterSpec
+from gripper_driver.diagnostics import publish_status
 from gripper_driver.node_runner import run_node
 from gripper_driver.parameters import DeclaredParameters, ParameterError
 from gripper_estimation.contact_detection import ContactDetectionConfig
@@ -317,10 +318,7 @@ class EstimatorNode(Node):
             status.level = DiagnosticStatus.OK
             grasp = GraspClass(last.grasp).name if last is not None else 'none'
             status.message = f'{grasp}: {last.grasp_detail}' if last is not None else 'ok'
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        array = DiagnosticArray(status=[status])
-        array.header.stamp = self.get_clock().now().to_msg()
-        self.diagnostics_pub.publish(array)
+        publish_status(self, self.diagnostics_pub, status, values)
 
 
 def main(args: list[str] | None = None) -> None:

@@ -56,6 +56,18 @@ class ModelFileError(ValueError):
     """A network file is missing, unreadable or not a network of this format."""
 
 
+def read_npz(path: pathlib.Path, what: str) -> dict[str, np.ndarray]:
+    """All arrays of an .npz file; ModelFileError naming ``what`` and the file if it is
+    missing or unreadable (no pickles are loaded)."""
+    if not path.is_file():
+        raise ModelFileError(f'{what} {path} does not exist')
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return {key: data[key] for key in data.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as error:
+        raise ModelFileError(f'{what} {path} is unreadable: {error}') from error
+
+
 @dataclass
 class OneHiddenLayerNetwork:
     """y = out_mean + out_scale (W2 tanh(W1 x_n + b1) + b2), x_n = (x - in_mean) / in_scale.
@@ -114,30 +126,19 @@ class OneHiddenLayerNetwork:
     @classmethod
     def load(cls, path: str | pathlib.Path) -> OneHiddenLayerNetwork:
         path = pathlib.Path(path)
-        if not path.is_file():
-            raise ModelFileError(f'network model file {path} does not exist')
+        data = read_npz(path, 'network model file')
+        if str(data.get('format')) != MODEL_FORMAT:
+            raise ModelFileError(f'network model file {path} has format '
+                                 f'{str(data.get("format"))!r}, expected {MODEL_FORMAT!r}')
         try:
-            with np.load(path, allow_pickle=False) as data:
-                if str(data['format']) != MODEL_FORMAT:
-                    raise ModelFileError(
-                        f'network model file {path} has format '
-                        f'{str(data["format"])!r}, expected {MODEL_FORMAT!r}'
-                    )
-                network = cls(
-                    w1=data['w1'],
-                    b1=data['b1'],
-                    w2=data['w2'],
-                    b2=data['b2'],
-                    input_mean=data['input_mean'],
-                    input_scale=data['input_scale'],
-                    output_mean=data['output_mean'],
-                    output_scale=data['output_scale'],
-                    output_names=tuple(str(n) for n in data['output_names']),
-                    metadata=json.loads(str(data['metadata'])),
-                )
-        except ModelFileError:
-            raise
-        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as error:
+            network = cls(
+                w1=data['w1'], b1=data['b1'], w2=data['w2'], b2=data['b2'],
+                input_mean=data['input_mean'], input_scale=data['input_scale'],
+                output_mean=data['output_mean'], output_scale=data['output_scale'],
+                output_names=tuple(str(n) for n in data['output_names']),
+                metadata=json.loads(str(data['metadata'])),
+            )
+        except (KeyError, ValueError) as error:
             raise ModelFileError(f'network model file {path} is unreadable: {error}') from error
         hidden, inputs = network.w1.shape
         shapes_ok = (

@@ -25,7 +25,7 @@ import numpy as np
 from gripper_driver.description import GripperDescription
 from gripper_estimation.beam import BeamSections
 from gripper_estimation.inverse import PARAMETER_NAMES, FaceExtent, model_strains
-from gripper_estimation.neural import DEFAULT_MODEL_FILE, ModelFileError, fit_network
+from gripper_estimation.neural import DEFAULT_MODEL_FILE, ModelFileError, fit_network, read_npz
 
 # Default training noise: the simulator's 0.2 microstrain per sample averaged over the
 # estimator's 10-sample filter window.
@@ -55,17 +55,11 @@ class CalibrationData:
     @classmethod
     def load(cls, path: str | pathlib.Path) -> CalibrationData:
         path = pathlib.Path(path)
-        if not path.is_file():
-            raise ModelFileError(f'calibration data file {path} does not exist')
+        data = read_npz(path, 'calibration data file')
         try:
-            with np.load(path, allow_pickle=False) as data:
-                result = cls(
-                    data['strain'],
-                    data['theta'],
-                    float(data['strain_sigma']),
-                    json.loads(str(data['metadata'])),
-                )
-        except (OSError, ValueError, KeyError, EOFError) as error:
+            result = cls(data['strain'], data['theta'], float(data['strain_sigma']),
+                         json.loads(str(data['metadata'])))
+        except (KeyError, ValueError) as error:
             raise ModelFileError(f'calibration data file {path} is unreadable: {error}') from error
         if (
             result.strain.ndim != 2
