@@ -47,6 +47,9 @@ test: setup lint
 unit: setup
 	$(VPY) -m pytest tests -q --timeout=$(TEST_TIMEOUT_S) -m "not system"
 
+figures: setup
+	PYTHONPATH=bench $(VPY) bench/figures.py --out out/figures
+
 demo: setup
 	$(VENV)/bin/gripper demo --figure out/demo.png
 
