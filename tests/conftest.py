@@ -44,6 +44,24 @@ def ros():
 
 
 @pytest.fixture(autouse=True)
+def _drop_test_subscriptions(request: pytest.FixtureRequest):
+    """Subscriptions and publishers a test adds to the session's client node are removed after
+    it (module-scoped fixtures are set up before, so theirs stay), so the client does not keep
+    serving 500 Hz topics of earlier tests."""
+    if 'ros' not in request.fixturenames and \
+            request.node.get_closest_marker('system') is None:
+        yield
+        return
+    ros = request.getfixturevalue('ros')
+    before = set(ros.node.subscriptions) | set(ros.node.publishers)
+    yield
+    for subscription in set(ros.node.subscriptions) - before:
+        ros.node.destroy_subscription(subscription)
+    for publisher in set(ros.node.publishers) - before:
+        ros.node.destroy_publisher(publisher)
+
+
+@pytest.fixture(autouse=True)
 def safety_monitor(request: pytest.FixtureRequest):
     """Every system test runs under the safety invariants (support/safety_monitor.py) on the
     root namespace; a test that brings up another namespace adds it with ``.watch(ns)``."""

@@ -304,7 +304,10 @@ class GripperController:
                 self.observer.reset(m.opening_m, m.opening_rate_m_per_s)
             elif self._last_measurement is not None:
                 sample_dt = m.stamp_s - self._last_measurement.stamp_s
-                self.observer.update(m.opening_m, applied, sample_dt if sample_dt > 0 else dt_s)
+                if 0.0 < sample_dt <= self.config.stale_timeout_s:
+                    self.observer.update(m.opening_m, applied, sample_dt)
+                else:   # stamps out of order or jumped (clock change): restart the observer
+                    self.observer.reset(m.opening_m, m.opening_rate_m_per_s)
             self._filter_forces(m, dt_s)
             self._last_measurement = m
         if self.observer.state is None:   # after a fault: restart from the latest sample
@@ -339,9 +342,11 @@ class GripperController:
             return f'stale sensor data: no new sample for {age_s:.3f} s (limit {limit:g} s)'
         if m.fault:
             return f'sensor fault: {m.fault_reason or "reported by the driver"}'
-        values = (m.opening_m, *m.finger_forces_n)
+        values = (m.opening_m, *m.finger_forces_n, m.opening_rate_m_per_s,
+                  0.0 if m.armature_voltage_v is None else m.armature_voltage_v)
         if not all(math.isfinite(value) for value in values):
-            return f'invalid measurement: opening {m.opening_m}, forces {m.finger_forces_n}'
+            return (f'invalid measurement: opening {m.opening_m}, forces {m.finger_forces_n}, '
+                    f'rate {m.opening_rate_m_per_s}, voltage {m.armature_voltage_v}')
         return None
 
     def _filter_forces(self, m: Measurement, dt_s: float) -> None:

@@ -180,9 +180,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument('--seed', type=int, default=0, help='random seed of the sensor noise')
     parser.add_argument('--ideal', action='store_true', help='no friction, no backlash')
     parser.add_argument('--initial-opening', type=float, help='opening at start, m')
-    parser.add_argument('--watchdog-s', type=float, default=0.0,
-                        help='zero the voltage if no command for this long (0: off, default; '
-                             'the driver owns the watchdog)')
+    parser.add_argument('--watchdog-s', type=float, default=0.25,
+                        help='zero the voltage if no command arrives for this long, as the '
+                             'board\'s own watchdog would when the link is cut (default 0.25; '
+                             '0: off)')
     parser.add_argument('--control', help='Unix datagram socket for fault injection')
     args = parser.parse_args(argv)
     if not (math.isfinite(args.rate_hz) and 1.0 <= args.rate_hz <= 5000.0):

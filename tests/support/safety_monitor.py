@@ -51,8 +51,8 @@ class SafetyMonitor:
         prefix = namespace.rstrip('/')
         if prefix in self._namespaces:
             return
-        state = {'command_stamps': [], 'powered_samples': [], 'fault_since_s': None,
-                 'controller_fault': False, 'controller_seen': False}
+        state = {'command_stamps': [], 'powered_samples': [], 'powered_commands': [],
+                 'controller_modes': [], 'fault_since_s': None, 'controller_seen': False}
         self._namespaces[prefix] = state
         node = self.ros.node
         reliable = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
@@ -73,15 +73,15 @@ class SafetyMonitor:
     def _on_command(self, prefix: str, message: ArmatureCommand) -> None:
         state = self._namespaces[prefix]
         stamp = _stamp_s(message.header)
-        state['command_stamps'].append(stamp if stamp > 0.0 else time.time())
-        if state['controller_fault'] and message.voltage != 0.0:
-            self._violation(f'{prefix}: {message.voltage:+.3f} V commanded while the controller '
-                            'is in FAULT')
+        stamp = stamp if stamp > 0.0 else time.time()
+        state['command_stamps'].append(stamp)
+        if message.voltage != 0.0:
+            state['powered_commands'].append((stamp, message.voltage))
 
     def _on_state(self, prefix: str, message: GripperState) -> None:
         state = self._namespaces[prefix]
         state['controller_seen'] = True
-        state['controller_fault'] = message.mode == FAULT_MODE
+        state['controller_modes'].append((_stamp_s(message.header), message.mode))
         state['grasping'] = message.mode in GRASP_MODES
 
     def _on_sensors(self, prefix: str, message: SensorReadings) -> None:
@@ -124,8 +124,21 @@ class SafetyMonitor:
                                     f'{stamp - commands[index - 1]:.3f} s after the last '
                                     f'command (limit {self.command_timeout_s} s + slack)')
 
+    def _check_fault_commands(self) -> None:
+        """Invariant 3, controller side, on the stamps: a command published while the
+        controller's last state (by stamp) was FAULT must be zero."""
+        for prefix, state in self._namespaces.items():
+            modes = sorted(state['controller_modes'])
+            stamps = [stamp for stamp, _ in modes]
+            for stamp, voltage in state['powered_commands']:
+                index = bisect.bisect_right(stamps, stamp)
+                if index and modes[index - 1][1] == FAULT_MODE:
+                    self._violation(f'{prefix}: {voltage:+.3f} V commanded at {stamp:.3f} while '
+                                    'the controller is in FAULT')
+
     def check(self) -> None:
         self._check_command_timeout()
+        self._check_fault_commands()
         with self._lock:
             violations = list(self.violations)
         assert not violations, 'safety invariants broken:\n' + '\n'.join(violations)

@@ -1,0 +1,168 @@
+"""Helpers of the reliability tests: the serial suite behind a virtual device, a user's view of
+the controller, and a /diagnostics watch.
+
+The suite is the one a user runs on hardware: ``virtual_device`` serving a pty, the driver
+with ``backend:=serial`` on it, the estimator and the controller, all as processes. Truth is
+read from the device (``VirtualDevice.status()``), never from the suite's own topics.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from std_srvs.srv import Trigger
+
+from gripper_msgs.msg import GripperState
+from gripper_msgs.srv import SetForce, SetOpening
+
+from .processes import wait_until
+from .suite import VirtualDevice, sensors, start_driver
+
+MODES = {v: k for k, v in vars(GripperState).items() if k.isupper() and isinstance(v, int)}
+# The default 'centred' 3 cm bolted object, fingers 2 mm from it.
+GRASP_DEVICE_ARGS = ('--scenario', 'centred', '--initial-opening', '0.034')
+# Fast reconnect and recovery keep the tests short; the rest are the driver's defaults.
+SERIAL_DRIVER_PARAMS = ('backend:=serial', 'serial.reconnect_s:=0.1', 'fault_recovery_s:=0.3')
+RELIABLE = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def start_serial_suite(ros, launch, device: VirtualDevice, *driver_params: str,
+                       namespace: str = '', estimator: bool = True,
+                       controller: bool = True) -> dict:
+    """Driver (serial, on ``device``), estimator and controller; wait for the services."""
+    processes = {'driver': start_driver(ros, launch, *SERIAL_DRIVER_PARAMS,
+                                        f'serial.port:={device.link}', *driver_params,
+                                        namespace=namespace)}
+    if estimator:
+        processes['estimator'] = start_estimator(ros, launch, namespace)
+    if controller:
+        processes['controller'] = start_controller(ros, launch, namespace)
+    return processes
+
+
+def start_estimator(ros, launch, namespace: str = '', label: str = 'estimator'):
+    ns_args = ['-r', f'__ns:={namespace}'] if namespace else []
+    process = launch('estimator', '--ros-args', *ns_args, label=label)
+    ros.wait_ready(process, services=[f'{namespace.rstrip("/")}/tare'])
+    return process
+
+
+def start_controller(ros, launch, namespace: str = '', label: str = 'controller'):
+    ns_args = ['-r', f'__ns:={namespace}'] if namespace else []
+    process = launch('controller', '--ros-args', *ns_args, label=label)
+    prefix = namespace.rstrip('/')
+    ros.wait_ready(process, services=[f'{prefix}/set_opening', f'{prefix}/set_force',
+                                      f'{prefix}/stop'])
+    return process
+
+
+class DiagnosticsWatch:
+    """One /diagnostics subscription for a test; finds the latest status of a node."""
+
+    def __init__(self, ros) -> None:
+        self.collector = ros.subscribe(DiagnosticArray, '/diagnostics', RELIABLE, maxlen=2000)
+
+    @staticmethod
+    def _status(message, suffix: str):
+        return next((s for s in message.status if s.name.endswith(suffix)), None)
+
+    def wait(self, suffix: str, predicate=lambda values: True, timeout_s: float = 8.0,
+             what: str = '') -> dict[str, str]:
+        """The key/values (plus ``_message`` and ``_level``) of a status named ``...suffix``
+        that satisfies ``predicate``, received from now on or already."""
+        def values_of(message):
+            status = self._status(message, suffix)
+            if status is None:
+                return None
+            values = {kv.key: kv.value for kv in status.values}
+            values.update(_message=status.message, _level=int.from_bytes(status.level, 'little')
+                          if isinstance(status.level, bytes) else int(status.level))
+            return values if predicate(values) else None
+        message = self.collector.wait_for(lambda m: values_of(m) is not None, timeout_s,
+                                          what or f'diagnostics of {suffix}')
+        return values_of(message)
+
+    def fresh(self, suffix: str, predicate=lambda values: True, timeout_s: float = 8.0,
+              what: str = '') -> dict[str, str]:
+        """Like :meth:`wait`, but only statuses received after this call."""
+        self.collector.clear()
+        return self.wait(suffix, predicate, timeout_s, what)
+
+
+class Gripper:
+    """What a user of one namespace sees and calls: state, sensors, services."""
+
+    def __init__(self, ros, namespace: str = '') -> None:
+        self.ros = ros
+        self.prefix = namespace.rstrip('/')
+        self.state = ros.subscribe(GripperState, f'{self.prefix}/state', RELIABLE, maxlen=5000)
+        self.sensors = sensors(ros, namespace)
+
+    def wait_mode(self, *modes: int, timeout_s: float = 10.0, after: float | None = None):
+        names = '/'.join(MODES[m] for m in modes)
+        return self.state.wait_for(
+            lambda m: m.mode in modes and (after is None or _stamp(m) > after), timeout_s,
+            f'controller mode {names} (last: {self.describe()})')
+
+    def describe(self) -> str:
+        last = self.state.latest()
+        return 'no state' if last is None else f'{MODES[last.mode]} ({last.detail})'
+
+    def mode(self) -> int | None:
+        last = self.state.latest()
+        return None if last is None else last.mode
+
+    def wait_idle_with_data(self, timeout_s: float = 20.0):
+        return self.state.wait_for(lambda m: m.mode == GripperState.IDLE and
+                                   math.isfinite(m.opening), timeout_s,
+                                   f'the controller IDLE with sensor data ({self.describe()})')
+
+    def set_opening(self, opening: float):
+        return self.ros.call(SetOpening, f'{self.prefix}/set_opening',
+                             SetOpening.Request(opening=opening))
+
+    def set_force(self, force: float = 0.0, level: int = 0, width: float = 0.0):
+        return self.ros.call(SetForce, f'{self.prefix}/set_force', SetForce.Request(
+            force=force, level=level, expected_width=width))
+
+    def stop(self):
+        return self.ros.call(Trigger, f'{self.prefix}/stop', Trigger.Request())
+
+    def grasp(self, device: VirtualDevice, level: int = SetForce.Request.MEDIUM,
+              timeout_s: float = 30.0):
+        """set_force(level, expected_width 3 cm) and wait for HOLDING; return the state."""
+        reply = self.set_force(level=level, width=0.03)
+        assert reply.success, reply.message
+        return self.wait_mode(GripperState.HOLDING, timeout_s=timeout_s)
+
+    def move_to(self, device: VirtualDevice, opening: float, timeout_s: float = 15.0,
+                tolerance_m: float = 5e-4) -> None:
+        reply = self.set_opening(opening)
+        assert reply.success, reply.message
+        wait_until(lambda: abs(device.status()['opening_m'] - opening) < tolerance_m and
+                   self.mode() in (GripperState.IDLE, GripperState.POSITIONING,
+                                   GripperState.STOPPED_ON_CONTACT) and
+                   device.status()['voltage_v'] == 0.0, timeout_s,
+                   f'the move to {opening} m ({self.describe()})', period_s=0.1)
+
+
+def _stamp(message) -> float:
+    return message.header.stamp.sec + 1e-9 * message.header.stamp.nanosec
+
+
+def ros_now(ros) -> float:
+    return ros.node.get_clock().now().nanoseconds * 1e-9
+
+
+def true_openings(device: VirtualDevice, seconds: float, period_s: float = 0.05) -> list[float]:
+    """The device's true opening, sampled for ``seconds``."""
+    values = []
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        values.append(device.status()['opening_m'])
+        time.sleep(period_s)
+    return values
+
+
