@@ -236,6 +236,8 @@ def test_parameters_with_random_values(suite, declared, data):
 def test_non_finite_voltage_commands_are_counted_and_dropped(suite, voltages):
     before = suite.still()
     publisher = suite.voltage
+    wait_until(lambda: publisher.get_subscription_count() >= 1, 10.0,
+               'the driver subscribed to cmd/armature_voltage')
     refused = int(suite.diagnostics.fresh('gripper_driver: driver')['guard_refused_non_finite'])
     for voltage in voltages:
         message = ArmatureCommand(voltage=voltage)
@@ -304,7 +306,7 @@ def test_random_sensor_readings_into_estimator_and_controller(request, ros, modu
     FAULT, 0 V). Good readings afterwards bring it back to IDLE with a finite opening."""
     request.node.gripper_processes = module_launch.processes
     processes, publisher, commands, gripper = alone
-    safety_monitor.watch('/alone')
+    safety_monitor.watch('/alone', sensors=False)   # the sensors there are made up
     wait_until(lambda: publisher.get_subscription_count() >= 2, 10.0,
                'the estimator and the controller subscribed to /alone/sensors')
     sequence = int(time.monotonic() * 1000) % 2**31

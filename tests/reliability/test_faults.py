@@ -1,10 +1,10 @@
 """Fault injection on the running suite: virtual_device + serial driver + estimator + controller.
 
-One suite serves the module (a fault is cleared and the suite recovers before the next test;
-that recovery is itself checked). The object is the default 'centred' 3 cm bolted object with
-the fingers at 34 mm. Truth comes from the device (``status``): its opening and the voltage
-it applies. Each docstring states the expected behaviour; /diagnostics is checked for what
-the driver and the controller say.
+Each test gets a fresh suite (after a fault is cleared, the suite's recovery is itself
+checked). The object is the default 'centred' 3 cm bolted object with the fingers at 34 mm.
+Truth comes from the device (``status``): its opening and the voltage it applies. Each
+docstring states the expected behaviour; /diagnostics is checked for what the driver and the
+controller say.
 """
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ ERROR = 2
 START_M = 0.036        # where each test starts: 6 mm clear of the 3 cm object
 FAR_M = 0.062           # a move away from the object: 28 mm, about 3 s
 COMMAND_TIMEOUT_S = 0.2
-LOOP_SLACK_S = 0.15     # DDS, the device's 2 ms sample period and a loaded machine
+LOOP_SLACK_S = 0.25     # DDS, the device 2 ms sample period and a loaded 2-core machine
 
 
 @dataclass
@@ -50,14 +50,16 @@ class Rig:
     notes: list = field(default_factory=list)
 
 
-@pytest.fixture(scope='module')
-def rig(ros, module_launch):
-    device = VirtualDevice(module_launch, *GRASP_DEVICE_ARGS)
-    processes = start_serial_suite(ros, module_launch, device)
+@pytest.fixture
+def rig(ros, launch):
+    """A fresh suite for each test: a fault (or a killed process) of one test cannot leak into
+    the next."""
+    device = VirtualDevice(launch, *GRASP_DEVICE_ARGS)
+    processes = start_serial_suite(ros, launch, device)
     gripper = Gripper(ros)
     diagnostics = DiagnosticsWatch(ros)
     gripper.wait_idle_with_data()
-    return Rig(device, processes, gripper, diagnostics, module_launch)
+    return Rig(device, processes, gripper, diagnostics, launch)
 
 
 def _recover(rig: Rig) -> None:
@@ -77,8 +79,7 @@ def _recover(rig: Rig) -> None:
 
 
 @pytest.fixture
-def suite(request, rig):
-    request.node.gripper_processes = rig.launch.processes
+def suite(rig):
     for name, process in rig.processes.items():
         assert process.alive(), f'{name} died before the test'
     time.sleep(0.3)   # the safety monitor's subscriptions are matched before anything moves
@@ -106,8 +107,9 @@ def _start_move(rig: Rig, opening: float = FAR_M, moving_s: float = 0.5) -> floa
 
 
 def _assert_motion_stopped(rig: Rig, within_s: float) -> float:
-    """The device at 0 V within ``within_s``; after the coast-down (the motor's inertia
-    carries the fingers ~0.15 mm from full speed) the opening is constant."""
+    """The device at 0 V within ``within_s``; after the coast-down the opening is constant.
+    At 0 V the shorted armature brakes with time constant 1/c2: from the free speed the fingers
+    coast c1 U / c2^2 = 0.81 mm on the model (less with friction)."""
     start = time.monotonic()
     wait_until(lambda: rig.device.status()['voltage_v'] == 0.0, within_s,
                'the device at 0 V', period_s=0.01)
@@ -116,7 +118,7 @@ def _assert_motion_stopped(rig: Rig, within_s: float) -> float:
     time.sleep(0.5)
     openings = true_openings(rig.device, 0.4)
     assert max(openings) - min(openings) < 2e-5, f'still moving: {openings}'
-    assert abs(openings[-1] - at_zero) < 5e-4, 'coasted more than 0.5 mm'
+    assert abs(openings[-1] - at_zero) < 0.9e-3, 'coasted more than the 0.81 mm of the model'
     return elapsed
 
 

@@ -47,7 +47,9 @@ class SafetyMonitor:
         self._lock = threading.Lock()
         self._namespaces: dict[str, dict] = {}
 
-    def watch(self, namespace: str = '') -> None:
+    def watch(self, namespace: str = '', sensors: bool = True) -> None:
+        """Watch a namespace; ``sensors=False`` where the test itself publishes made-up
+        ``sensors`` (their 'applied voltage' is not a motor's): commands and state only."""
         prefix = namespace.rstrip('/')
         if prefix in self._namespaces:
             return
@@ -56,8 +58,10 @@ class SafetyMonitor:
         self._namespaces[prefix] = state
         node = self.ros.node
         reliable = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-        node.create_subscription(SensorReadings, f'{prefix}/sensors',
-                                 lambda m: self._on_sensors(prefix, m), qos_profile_sensor_data)
+        if sensors:
+            node.create_subscription(SensorReadings, f'{prefix}/sensors',
+                                     lambda m: self._on_sensors(prefix, m),
+                                     qos_profile_sensor_data)
         node.create_subscription(ArmatureCommand, f'{prefix}/cmd/armature_voltage',
                                  lambda m: self._on_command(prefix, m), reliable)
         node.create_subscription(GripperState, f'{prefix}/state',
