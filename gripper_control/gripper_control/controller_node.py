@@ -48,6 +48,8 @@ NODE_PARAMETERS = [
                   'for missing samples (stale data -> FAULT), Hz', 5.0, 1000.0, read_only=True),
     ParameterSpec('state_rate_hz', 50.0, 'rate of the state topic, Hz', 1.0, 1000.0),
     ParameterSpec('feedback_rate_hz', 20.0, 'rate of the action feedback, Hz', 1.0, 200.0),
+    ParameterSpec('stamp_max_age_s', 1.0, 'a sample stamped further than this from the node\'s '
+                  'clock (stale or future) counts as a sensor fault, s', 0.01, 3600.0),
     ParameterSpec('contact_max_age_s', 1.0, 'the estimator counts as absent when its last '
                   'contact estimate is older than this, s', 0.05, 60.0),
 ]
@@ -116,6 +118,8 @@ class ControllerNode(Node):
         self._contact_s: float | None = None
         self._goal_handle = None
         self._steps = 0
+        self._stamps_out_of_order = 0
+        self._stamps_stale = 0
         self._window_start_s = time.monotonic()
         self._achieved_rate_hz = 0.0
 
@@ -146,14 +150,22 @@ class ControllerNode(Node):
         strain = list(message.strain)
         if len(strain) != 8:
             return
-        forces = finger_holding_forces_n(self.sections, strain)
         stamp_s = message.header.stamp.sec + 1e-9 * message.header.stamp.nanosec
+        if self._latest is not None and stamp_s < self._latest.stamp_s:
+            self._stamps_out_of_order += 1   # older than what the loop has: dropped
+            return
+        age_s = time.time() - stamp_s
+        fault, fault_reason = message.fault, message.fault_reason
+        if abs(age_s) > self.parameters['stamp_max_age_s']:
+            self._stamps_stale += 1
+            fault, fault_reason = True, f'sample stamps {age_s:+.3f} s off this node\'s clock'
+        forces = finger_holding_forces_n(self.sections, strain)
         self._latest = Measurement(
             stamp_s=stamp_s, opening_m=message.opening,
             finger_forces_n=(float(forces[0]), float(forces[1])),
             opening_rate_m_per_s=message.opening_rate,
             armature_voltage_v=message.armature_voltage, sequence=message.sequence,
-            fault=message.fault, fault_reason=message.fault_reason)
+            fault=fault, fault_reason=fault_reason)
         if self._on_sample_step:
             self._step()
 
@@ -308,7 +320,10 @@ class ControllerNode(Node):
         values = {'mode': Mode(state.mode).name, 'detail': state.detail,
                   'control_rate_hz_achieved': round(self._achieved_rate_hz, 1),
                   'voltage_v': round(state.voltage_v, 3),
-                  'estimator_age_s': 'never' if estimator_age is None else round(estimator_age, 3)}
+                  'estimator_age_s': 'never' if estimator_age is None else round(estimator_age, 3),
+                  'stamps_out_of_order': f'{self._stamps_out_of_order} samples with out-of-order '
+                                         'stamps dropped',
+                  'stamps_stale': f'{self._stamps_stale} samples with stamps off the clock'}
         publish_status(self, self.diagnostics_pub, status, values)
 
 

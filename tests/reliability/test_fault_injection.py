@@ -449,5 +449,8 @@ def test_out_of_order_and_stale_stamps(ros, launch, safety_monitor, pattern):
                 if s.name == f'{namespace}/gripper_controller: controller']
     assert statuses, 'the controller publishes diagnostics'
     text = ' '.join(s.message + ' ' + ' '.join(kv.value for kv in s.values) for s in statuses)
-    if 'stamp' not in text:
-        pytest.xfail(f'the controller does not report {pattern} stamps: {text[:200]}')
+    counts = {kv.key: int(kv.value.split()[0]) for s in statuses for kv in s.values
+              if kv.key in ('stamps_out_of_order', 'stamps_stale')}
+    bad = counts.get('stamps_stale', 0) if pattern == 'stale' else \
+        counts.get('stamps_out_of_order', 0)
+    assert bad > 0, f'the controller reports the {pattern} stamps: {text[:300]}'
