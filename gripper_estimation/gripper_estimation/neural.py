@@ -56,6 +56,13 @@ class ModelFileError(ValueError):
     """A network file is missing, unreadable or not a network of this format."""
 
 
+def write_npz(path: pathlib.Path, **arrays: np.ndarray) -> None:
+    """Write arrays to a compressed .npz file, creating its folder."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open('wb') as stream:
+        np.savez_compressed(stream, **arrays)
+
+
 def read_npz(path: pathlib.Path, what: str) -> dict[str, np.ndarray]:
     """All arrays of an .npz file; ModelFileError naming ``what`` and the file if it is
     missing or unreadable (no pickles are loaded)."""
@@ -105,22 +112,11 @@ class OneHiddenLayerNetwork:
 
     def save(self, path: str | pathlib.Path) -> pathlib.Path:
         path = pathlib.Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with path.open('wb') as stream:
-            np.savez_compressed(
-                stream,
-                format=np.array(MODEL_FORMAT),
-                w1=self.w1,
-                b1=self.b1,
-                w2=self.w2,
-                b2=self.b2,
-                input_mean=self.input_mean,
-                input_scale=self.input_scale,
-                output_mean=self.output_mean,
-                output_scale=self.output_scale,
-                output_names=np.array(self.output_names),
-                metadata=np.array(json.dumps(self.metadata)),
-            )
+        write_npz(path, format=np.array(MODEL_FORMAT), w1=self.w1, b1=self.b1, w2=self.w2,
+                  b2=self.b2, input_mean=self.input_mean, input_scale=self.input_scale,
+                  output_mean=self.output_mean, output_scale=self.output_scale,
+                  output_names=np.array(self.output_names),
+                  metadata=np.array(json.dumps(self.metadata)))
         return path
 
     @classmethod

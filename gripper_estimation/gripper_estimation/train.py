@@ -25,7 +25,13 @@ import numpy as np
 from gripper_driver.description import GripperDescription
 from gripper_estimation.beam import BeamSections
 from gripper_estimation.inverse import PARAMETER_NAMES, FaceExtent, model_strains
-from gripper_estimation.neural import DEFAULT_MODEL_FILE, ModelFileError, fit_network, read_npz
+from gripper_estimation.neural import (
+    DEFAULT_MODEL_FILE,
+    ModelFileError,
+    fit_network,
+    read_npz,
+    write_npz,
+)
 
 # Default training noise: the simulator's 0.2 microstrain per sample averaged over the
 # estimator's 10-sample filter window.
@@ -41,15 +47,9 @@ class CalibrationData:
 
     def save(self, path: str | pathlib.Path) -> pathlib.Path:
         path = pathlib.Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with path.open('wb') as stream:
-            np.savez_compressed(
-                stream,
-                strain=self.strain,
-                theta=self.theta,
-                strain_sigma=np.array(self.strain_sigma),
-                metadata=np.array(json.dumps(self.metadata)),
-            )
+        write_npz(path, strain=self.strain, theta=self.theta,
+                  strain_sigma=np.array(self.strain_sigma),
+                  metadata=np.array(json.dumps(self.metadata)))
         return path
 
     @classmethod
