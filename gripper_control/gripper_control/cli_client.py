@@ -95,7 +95,7 @@ class SuiteClient:
         return box[-1] if box else None
 
     def status_text(self) -> str:
-        deadline = time.monotonic() + min(self.timeout_s, 3.0)
+        deadline = time.monotonic() + self.timeout_s
         alive: set[str] = set()
         while time.monotonic() < deadline and len(alive) < len(NODES):
             rclpy.spin_once(self.node, timeout_sec=0.1)

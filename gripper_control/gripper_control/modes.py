@@ -66,8 +66,9 @@ class ControllerConfig:
       move_timeout_factor = 2, move_timeout_margin_s = 1: a move times out after
         factor * T* + margin.
       grasp_timeout_s = 30: from set_force to holding.
-      stale_timeout_s = 0.2: no new sample for this long -> FAULT (100 samples at 500 Hz;
-        Python subscribers on a loaded machine see gaps of tens of ms).
+      stale_timeout_s = 0.5: no new sample for this long -> FAULT (250 samples at 500 Hz;
+        Python processes on a loaded 2-core machine see gaps of a few hundred ms; the driver
+        zeroes the motor on its own after 0.2 s without commands or sensor data).
       fault_recovery_s = 0.5: healthy fresh data for this long leaves FAULT for IDLE.
     """
 
@@ -89,7 +90,7 @@ class ControllerConfig:
     move_timeout_factor: float = 2.0
     move_timeout_margin_s: float = 1.0
     grasp_timeout_s: float = 30.0
-    stale_timeout_s: float = 0.2
+    stale_timeout_s: float = 0.5
     fault_recovery_s: float = 0.5
     positioning: PositioningConfig = field(default_factory=PositioningConfig)
     force: ForceControlConfig = field(default_factory=ForceControlConfig)

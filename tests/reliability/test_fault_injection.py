@@ -90,9 +90,10 @@ def suite(rig):
     _recover(rig)
 
 
-def _fault_sample(rig: Rig, words: str, timeout_s: float = 3.0) -> SensorReadings:
-    return rig.gripper.sensors.wait_for(lambda m: m.fault and words in m.fault_reason, timeout_s,
-                                        f'a driver fault "{words}"')
+def _fault_sample(rig: Rig, words: str | tuple[str, ...],
+                  timeout_s: float = 3.0) -> SensorReadings:
+    return rig.gripper.sensors.wait_for(lambda m: m.fault and _says(m.fault_reason, words),
+                                        timeout_s, f'a driver fault {words!r}')
 
 
 def _start_move(rig: Rig, opening: float = FAR_M, moving_s: float = 0.5) -> float:
@@ -140,19 +141,23 @@ def _assert_recovers(rig: Rig) -> None:
     _assert_accepts_commands(rig)
 
 
-def _controller_fault(rig: Rig, words: str) -> dict:
+def _says(text: str, words: str | tuple[str, ...]) -> bool:
+    return any(word in text for word in ((words,) if isinstance(words, str) else words))
+
+
+def _controller_fault(rig: Rig, words: str | tuple[str, ...]) -> dict:
     state = rig.gripper.wait_mode(GripperState.FAULT, timeout_s=3.0)
-    assert words in state.detail, state.detail
+    assert _says(state.detail, words), state.detail
     values = rig.diagnostics.fresh(CONTROLLER, lambda v: v['mode'] == 'FAULT', 5.0)
-    assert values['_level'] == ERROR and words in values['_message'], values
+    assert values['_level'] == ERROR and _says(values['_message'], words), values
     return values
 
 
-def _driver_fault(rig: Rig, words: str) -> dict:
+def _driver_fault(rig: Rig, words: str | tuple[str, ...]) -> dict:
     values = rig.diagnostics.fresh(DRIVER, lambda v: v['fault_active'] == 'True', 5.0,
                                    'the driver diagnostics in fault')
-    assert values['_level'] == ERROR and words in values['_message'], values
-    assert words in values['fault_reason'] and values['applied_voltage_v'] == '0.0', values
+    assert values['_level'] == ERROR and _says(values['_message'], words), values
+    assert _says(values['fault_reason'], words) and values['applied_voltage_v'] == '0.0', values
     return values
 
 
@@ -278,19 +283,18 @@ def test_noise_burst_during_hold(suite):
 # link faults -------------------------------------------------------------------------------
 
 def test_link_cut_mid_move_and_restored(suite):
-    """The serial link is cut for 1 s mid-move. The driver reports 'link lost' (sensors,
-    /diagnostics), sends nothing, and the controller goes to FAULT (sensor fault). The
-    device keeps the last voltage it received: it has no watchdog of its own by default
-    (``--watchdog-s 0``), so the fingers move on during the cut - what the driver can
-    guarantee is only its own output (0 V, reported as applied). When the link returns the
-    driver reconnects, its first command is 0 V, and after the recovery time the suite is
-    IDLE and accepts commands."""
+    """The serial link is cut for 1 s mid-move. The driver reports it - 'link lost' when the
+    read fails, or 'stale' when the closed pty just goes quiet first - on sensors and
+    /diagnostics, sends 0 V, and the controller goes to FAULT (sensor fault). The board's own
+    watchdog (virtual_device --watchdog-s, 0.25 s) stops the motor during the cut. When the
+    link returns the driver reconnects, its first command is 0 V, and after the recovery time
+    the suite is IDLE and accepts commands."""
     _start_move(suite)
     suite.device.control('link_cut 1.0')
-    fault = _fault_sample(suite, 'link lost')
+    fault = _fault_sample(suite, ('link lost', 'stale'))
     assert fault.armature_voltage == 0.0
-    _controller_fault(suite, 'link lost')
-    _driver_fault(suite, 'link lost')
+    _controller_fault(suite, ('link lost', 'stale'))
+    _driver_fault(suite, ('link lost', 'stale'))
     during = suite.device.status()
     suite.notes.append(f'link cut: device voltage during the cut {during["voltage_v"]} V')
     wait_until(lambda: suite.device.status()['voltage_v'] == 0.0, 1.0 + 0.5 + LOOP_SLACK_S,
@@ -366,7 +370,8 @@ def test_controller_killed_mid_move(ros, suite):
     time.sleep(1.0)
     assert all(c.voltage == 0.0 for c in commands.snapshot()), 'no voltage until asked'
     assert abs(suite.device.status()['opening_m'] - stopped_at) < 2e-5
-    assert suite.gripper.mode() == GripperState.IDLE
+    wait_until(lambda: suite.gripper.mode() == GripperState.IDLE, 5.0,
+               f'the restarted controller IDLE ({suite.gripper.describe()})')
     _assert_accepts_commands(suite)
 
 

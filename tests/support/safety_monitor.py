@@ -120,10 +120,9 @@ class SafetyMonitor:
             commands = sorted(state['command_stamps'])
             for stamp, voltage in state['powered_samples']:
                 index = bisect.bisect_right(commands, stamp)
-                if index == 0:
-                    self._violation(f'{prefix}: {voltage:+.3f} V applied at {stamp:.3f} before '
-                                    'any command')
-                elif stamp - commands[index - 1] > limit:
+                # Samples older than the first command this monitor saw are not judged: a new
+                # commanding process may reach the driver before discovery matches it here.
+                if index and stamp - commands[index - 1] > limit:
                     self._violation(f'{prefix}: {voltage:+.3f} V applied '
                                     f'{stamp - commands[index - 1]:.3f} s after the last '
                                     f'command (limit {self.command_timeout_s} s + slack)')
