@@ -240,14 +240,17 @@ def test_non_finite_voltage_commands_are_counted_and_dropped(suite, voltages):
                'the driver subscribed to cmd/armature_voltage')
     refused = int(suite.diagnostics.fresh('gripper_driver: driver')['guard_refused_non_finite'])
     for voltage in voltages:
-        message = ArmatureCommand(voltage=voltage)
-        message.header.stamp = suite.ros.node.get_clock().now().to_msg()
-        publisher.publish(message)
-        time.sleep(0.01)
+        # The driver keeps only the newest command (depth 1) and the controller publishes at
+        # the sample rate too, so each value is sent a few times for one to be taken.
+        for _ in range(5):
+            message = ArmatureCommand(voltage=voltage)
+            message.header.stamp = suite.ros.node.get_clock().now().to_msg()
+            publisher.publish(message)
+            time.sleep(0.01)
     suite.assert_no_motion(before, f'voltages {voltages}')
     after = suite.diagnostics.fresh('gripper_driver: driver',
                                     lambda v: int(v['guard_refused_non_finite']) > refused)
-    assert int(after['guard_refused_non_finite']) <= refused + len(voltages)
+    assert int(after['guard_refused_non_finite']) <= refused + 5 * len(voltages)
     suite.alive()
 
 
