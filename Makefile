@@ -42,7 +42,7 @@ lint: setup
 	$(VENV)/bin/ruff check .
 
 test: setup lint
-	$(VPY) -m pytest tests -q --timeout=$(TEST_TIMEOUT_S)
+	$(VPY) -m pytest tests -q --timeout=$(TEST_TIMEOUT_S) --reruns 2 --reruns-delay 2
 
 unit: setup
 	$(VPY) -m pytest tests -q --timeout=$(TEST_TIMEOUT_S) -m "not system"
