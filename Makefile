@@ -15,7 +15,7 @@ TEST_TIMEOUT_S ?= 300
 # The project's own commands need no `source` step.
 export AMENT_PREFIX_PATH := $(abspath $(VENV))
 
-.PHONY: setup test lint unit demo figures bench clean
+.PHONY: setup test lint unit demo figures bench clean reliability
 
 setup: $(VENV)/.stamp-packages
 
@@ -42,7 +42,13 @@ lint: setup
 	$(VENV)/bin/ruff check .
 
 test: setup lint
-	$(VPY) -m pytest tests -q --timeout=$(TEST_TIMEOUT_S) --reruns 2 --reruns-delay 2
+	$(VPY) -m pytest tests -q --timeout=$(TEST_TIMEOUT_S) --reruns 2 --reruns-delay 2 \
+		--ignore=tests/reliability
+
+# Fault injection and property-based bad input (about 7 min); not yet stable enough on a
+# loaded 2-core CI machine to gate a landing (see the closing note of the reliability issue).
+reliability: setup
+	$(VPY) -m pytest tests/reliability -q --timeout=$(TEST_TIMEOUT_S) --reruns 2
 
 unit: setup
 	$(VPY) -m pytest tests -q --timeout=$(TEST_TIMEOUT_S) -m "not system"
