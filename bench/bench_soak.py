@@ -3,7 +3,7 @@
 One suite (``--backend serial``: virtual_device on a pty + serial driver; ``--backend sim``: the
 driver's in-process simulator) plus estimator and controller, as processes, at ``--rate-hz``
 (1000) for ``--duration`` seconds (600) after a warm-up, while a scripted load cycles
-set_opening (45 mm) / set_force (MEDIUM) / stop on the centred 3 cm object. This process
+set_opening (45 mm) / set_force (MEDIUM, width 3 cm) / stop on the centred 3 cm object. This process
 observes and reports:
 
 - messages lost per topic: ``sensors`` by sequence gaps as seen by this subscriber (and, from
@@ -28,6 +28,7 @@ motion mode while /left moves, (sim) each ground truth names its own scenario.
 from __future__ import annotations
 
 import argparse
+import collections
 import math
 import os
 import statistics
@@ -68,9 +69,27 @@ MAX_VOLTAGE_V = 24.0
 STATE_RATE_HZ = 50.0
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 MODES = {v: k for k, v in vars(GripperState).items() if k.isupper() and isinstance(v, int)}
-# (action, argument, seconds to let it act): ~6.5 s per cycle on the centred 3 cm object.
-LOAD_CYCLE = (('set_opening', 0.045, 2.5), ('set_force', SetForce.Request.MEDIUM, 3.0),
+# (action, argument, seconds to let it act): ~11.5 s per cycle on the centred 3 cm object.
+# The grasp names the object's width (3 cm) as a user who knows it would: fast travel to 1 mm
+# short, the gentle approach (about 3.5 s for the last mm: the impact on a stiff object is
+# ~v sqrt(k M)), the hold; about 6 s from 45 mm on the closed-loop model.
+LOAD_CYCLE = (('set_opening', 0.045, 2.5), ('set_force', SetForce.Request.MEDIUM, 8.0),
               ('stop', None, 1.0))
+OBJECT_WIDTH_M = 0.03
+
+
+def _outcomes(state: GripperState) -> list[str]:
+    """What a change of controller state says about the scripted load's requests."""
+    found = []
+    if state.mode == GripperState.HOLDING:
+        found.append('grasps held')
+    if state.mode == GripperState.POSITIONING and state.at_target:
+        found.append('moves at target')
+    for words, name in (('timed out', 'timed out'), ('stalled', 'stalled'),
+                        ('unexpected contact', 'unexpected contact')):
+        if words in state.detail:
+            found.append(name)
+    return found
 
 
 @dataclass
@@ -92,6 +111,7 @@ class Observed:
     states: list = field(default_factory=list)        # (arrival, mode, opening)
     truth_scenarios: set = field(default_factory=set)
     contact_count: int = 0
+    outcomes: collections.Counter = field(default_factory=collections.Counter)
     latest_state: GripperState | None = None
     recording: bool = False
 
@@ -139,9 +159,13 @@ class Suite:
             self.observed.contact_count += 1
 
     def _on_state(self, message: GripperState) -> None:
+        previous = self.observed.latest_state
         self.observed.latest_state = message
         if self.observed.recording:
             self.observed.states.append((time.monotonic(), message.mode, message.opening))
+            if previous is None or (previous.mode, previous.detail) != (message.mode,
+                                                                         message.detail):
+                self.observed.outcomes.update(_outcomes(message))
 
     def _on_truth(self, message: SimGroundTruth) -> None:
         if self.observed.recording:
@@ -195,7 +219,9 @@ class Suite:
                                       SetOpening.Request(opening=argument), timeout_s=5.0)
             elif action == 'set_force':
                 reply = self.ros.call(SetForce, self.topic('set_force'),
-                                      SetForce.Request(level=argument), timeout_s=5.0)
+                                      SetForce.Request(level=argument,
+                                                       expected_width=OBJECT_WIDTH_M),
+                                      timeout_s=5.0)
             else:
                 reply = self.ros.call(Trigger, self.topic('stop'), Trigger.Request(),
                                       timeout_s=5.0)
@@ -281,6 +307,7 @@ def suite_figures(suite: Suite, diagnostics: Diagnostics, resources: dict, durat
         if state_openings else (math.nan, math.nan),
         'truth_scenarios': sorted(o.truth_scenarios),
         'load': dict(suite.load_counts) if suite.spec.loaded else None,
+        'outcomes': dict(o.outcomes),
     }
 
 
@@ -410,10 +437,16 @@ def report(result: dict) -> str:
     out.append(table(['ns', 'max |V| sensors', f'samples > {MAX_VOLTAGE_V:g} V',
                       'fault samples', 'max |V| commanded', 'FAULT mode', 'modes seen'], rows,
                      title='safety invariants seen'))
-    rows = [[f['namespace'], *f['load'].values()] for f in figures if f['load']]
+    outcome_names = ('grasps held', 'moves at target', 'timed out', 'stalled',
+                     'unexpected contact')
+    rows = [[f['namespace'], *f['load'].values(),
+             *(f['outcomes'].get(name, 0) for name in outcome_names)]
+            for f in figures if f['load']]
     if rows:
-        out.append(table(['ns', 'commands sent', 'accepted', 'refused', 'failed'], rows,
-                         title='scripted load (set_opening / set_force MEDIUM / stop)'))
+        out.append(table(['ns', 'commands sent', 'accepted', 'refused', 'failed',
+                          *outcome_names], rows,
+                         title='scripted load (set_opening / set_force MEDIUM / stop) and '
+                         'what the controller made of it (state changes)'))
     if result['crosstalk']:
         out.append('crosstalk checks:\n' + '\n'.join(
             f'  [{"ok" if passed else "FAIL"}] {text}' for text, passed in result['crosstalk']))

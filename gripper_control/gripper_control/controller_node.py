@@ -24,7 +24,6 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rclpy.task import Future
 from std_srvs.srv import Trigger
 
@@ -36,6 +35,7 @@ from gripper_driver.description import ParameterSpec
 from gripper_driver.diagnostics import publish_status
 from gripper_driver.node_runner import run_node
 from gripper_driver.parameters import DeclaredParameters, ParameterError
+from gripper_driver.qos import COMMAND_QOS, LATEST_SAMPLE_QOS
 from gripper_estimation.beam import BeamSections, finger_holding_forces_n
 from gripper_msgs.action import GripperCommand
 from gripper_msgs.msg import ArmatureCommand, ContactEstimate, GripperState, SensorReadings
@@ -65,7 +65,6 @@ KNOWN_RANGES = {
     'search_speed_m_per_s': (1.0e-5, 0.01, 'closing speed of set_force without an expected '
                              'width, m/s'),
 }
-COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def config_specs(config_class, prefix: str = '') -> list[ParameterSpec]:
@@ -129,8 +128,8 @@ class ControllerNode(Node):
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._on_sample_step = self.parameters['control_rate_hz'] == 0.0
         self.create_subscription(SensorReadings, 'sensors', self._on_sensors,
-                                 qos_profile_sensor_data)
-        self.create_subscription(ContactEstimate, 'contact', self._on_contact, 10)
+                                 LATEST_SAMPLE_QOS)
+        self.create_subscription(ContactEstimate, 'contact', self._on_contact, LATEST_SAMPLE_QOS)
         self.create_service(SetOpening, 'set_opening', self._on_set_opening)
         self.create_service(SetForce, 'set_force', self._on_set_force)
         self.create_service(Trigger, 'stop', self._on_stop)

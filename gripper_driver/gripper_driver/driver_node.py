@@ -21,7 +21,7 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import State, TransitionCallbackReturn
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
@@ -37,6 +37,7 @@ from gripper_driver.diagnostics import publish_status
 from gripper_driver.fault_monitor import FaultConfig, SensorFaultMonitor
 from gripper_driver.node_runner import run_node
 from gripper_driver.parameters import DeclaredParameters, ParameterError
+from gripper_driver.qos import COMMAND_QOS, LATEST_SAMPLE_QOS
 from gripper_driver.safety import CommandGuard, GuardConfig
 from gripper_msgs.msg import ArmatureCommand, ContactEstimate, SensorReadings, SimGroundTruth
 
@@ -69,7 +70,6 @@ NODE_PARAMETERS = [
     ParameterSpec('ground_truth_rate_hz', 100.0, 'rate of sim/ground_truth (backends with a '
                   'ground truth), Hz', 1.0, 2000.0),
 ]
-COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 CONTACT_MAX_AGE_S = 0.5
 
 
@@ -147,7 +147,7 @@ class DriverNode(LifecycleNode):
         self.command_sub = self.create_subscription(
             ArmatureCommand, 'cmd/armature_voltage', self._on_command, COMMAND_QOS)
         self.contact_sub = self.create_subscription(
-            ContactEstimate, 'contact', self._on_contact, 10)
+            ContactEstimate, 'contact', self._on_contact, LATEST_SAMPLE_QOS)
         self.get_logger().info(f'configured with backend {self.parameters["backend"]}')
         return super().on_configure(state)
 

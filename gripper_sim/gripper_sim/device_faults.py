@@ -13,7 +13,8 @@ One command per control datagram; the reply is ``ok <what changed>`` or ``error 
     bad_checksum N                    corrupt the checksum of the next N frames
     rate HZ                           change the sample rate (1-5000)
     scenario NAME                     replace the object (a gripper_sim scenario)
-    status                            report voltage, opening and the command counters
+    status                            report voltage, opening, the larger true finger
+                                      normal force and the command counters
 """
 from __future__ import annotations
 
@@ -120,6 +121,7 @@ def apply_command(device, text: str) -> str:
             truth = simulator.truth
             return (f'ok voltage_v={device.voltage_v:.4f} opening_m={truth.opening_m:.6f} '
                     f'commands={device.commands} refused={device.refused_commands} '
+                    f'finger_force_n={float(truth.force_n[:, 2].max()):.4f} '
                     f'peak_voltage_v={truth.peak_voltage_v:.3f} '
                     f'overvoltage_count={truth.overvoltage_count}')
         else:

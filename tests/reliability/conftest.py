@@ -1,12 +1,48 @@
-"""Fixtures of the reliability tests: a module-scoped launcher (one suite per test module)."""
+"""Fixtures of the reliability tests: a fresh serial suite per fault test (``rig``, ``suite``)
+and a module-scoped launcher (one suite per property-test module)."""
 from __future__ import annotations
 
 import pathlib
 import sys
+import time
 
 import pytest
 
 from support.processes import ManagedProcess, executable
+from support.reliability import (
+    GRASP_DEVICE_ARGS,
+    DiagnosticsWatch,
+    Gripper,
+    Rig,
+    start_serial_suite,
+)
+from support.suite import VirtualDevice
+
+
+@pytest.fixture
+def rig(ros, launch, safety_monitor):
+    """A fresh suite for each test: a fault (or a killed process) of one test cannot leak into
+    the next. The safety monitor takes the truth (force on the object) from the device."""
+    device = VirtualDevice(launch, *GRASP_DEVICE_ARGS)
+    safety_monitor.watch_device(device)
+    processes = start_serial_suite(ros, launch, device)
+    gripper = Gripper(ros)
+    diagnostics = DiagnosticsWatch(ros)
+    gripper.wait_idle_with_data()
+    return Rig(device, processes, gripper, diagnostics, launch)
+
+
+@pytest.fixture
+def suite(rig):
+    """The rig at ``START_M``, IDLE, at 0 V, before and after the test."""
+    for name, process in rig.processes.items():
+        assert process.alive(), f'{name} died before the test'
+    time.sleep(0.3)   # the safety monitor's subscriptions are matched before anything moves
+    rig.recover()
+    rig.gripper.state.clear()
+    rig.gripper.sensors.clear()
+    yield rig
+    rig.recover()
 
 
 @pytest.fixture(scope='module')

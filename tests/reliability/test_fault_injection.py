@@ -10,84 +10,22 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
 
 import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from gripper_msgs.msg import ArmatureCommand, GripperState, SensorReadings
 from support.processes import wait_until
-from support.reliability import (
-    GRASP_DEVICE_ARGS,
-    DiagnosticsWatch,
-    Gripper,
-    ros_now,
-    start_controller,
-    start_estimator,
-    start_serial_suite,
-    true_openings,
-)
-from support.suite import VirtualDevice, start_driver
+from support.reliability import Gripper, Rig, ros_now, start_controller, true_openings
 
 pytestmark = pytest.mark.system
 
 DRIVER, CONTROLLER, ESTIMATOR = 'gripper_driver: driver', 'gripper_controller: controller', \
     'contact_estimator: estimator'
 ERROR = 2
-START_M = 0.036        # where each test starts: 6 mm clear of the 3 cm object
 FAR_M = 0.062           # a move away from the object: 28 mm, about 3 s
 COMMAND_TIMEOUT_S = 0.2
 LOOP_SLACK_S = 0.25     # DDS, the device 2 ms sample period and a loaded 2-core machine
-
-
-@dataclass
-class Rig:
-    device: VirtualDevice
-    processes: dict
-    gripper: Gripper
-    diagnostics: DiagnosticsWatch
-    launch: object
-    notes: list = field(default_factory=list)
-
-
-@pytest.fixture
-def rig(ros, launch):
-    """A fresh suite for each test: a fault (or a killed process) of one test cannot leak into
-    the next."""
-    device = VirtualDevice(launch, *GRASP_DEVICE_ARGS)
-    processes = start_serial_suite(ros, launch, device)
-    gripper = Gripper(ros)
-    diagnostics = DiagnosticsWatch(ros)
-    gripper.wait_idle_with_data()
-    return Rig(device, processes, gripper, diagnostics, launch)
-
-
-def _recover(rig: Rig) -> None:
-    """Faults off, the suite IDLE at 34 mm and the device at 0 V."""
-    device, gripper = rig.device, rig.gripper
-    device.control('clear')
-    device.control('rate 500')
-    wait_until(lambda: gripper.mode() not in (None, GripperState.FAULT), 10.0,
-               f'the controller out of FAULT ({gripper.describe()})', period_s=0.1)
-    if gripper.mode() != GripperState.IDLE:
-        assert gripper.stop().success
-    if abs(device.status()['opening_m'] - START_M) > 1e-3:
-        gripper.move_to(device, START_M, tolerance_m=1e-3)
-        if gripper.mode() != GripperState.IDLE:
-            assert gripper.stop().success
-    wait_until(lambda: device.status()['voltage_v'] == 0.0, 3.0, 'the device at 0 V')
-
-
-@pytest.fixture
-def suite(rig):
-    for name, process in rig.processes.items():
-        assert process.alive(), f'{name} died before the test'
-    time.sleep(0.3)   # the safety monitor's subscriptions are matched before anything moves
-    _recover(rig)
-    rig.gripper.state.clear()
-    rig.gripper.sensors.clear()
-    yield rig
-    _recover(rig)
 
 
 def _fault_sample(rig: Rig, words: str | tuple[str, ...],
@@ -342,16 +280,6 @@ def test_half_and_double_sample_rate(suite, rate_hz):
 
 # processes killed ----------------------------------------------------------------------------
 
-def _restart(rig: Rig, name: str) -> None:
-    starters = {'controller': start_controller, 'estimator': start_estimator}
-    if name == 'driver':
-        from support.reliability import SERIAL_DRIVER_PARAMS
-        rig.processes['driver'] = start_driver(rig.gripper.ros, rig.launch, *SERIAL_DRIVER_PARAMS,
-                                               f'serial.port:={rig.device.link}', label='driver')
-    else:
-        rig.processes[name] = starters[name](rig.gripper.ros, rig.launch, label=name)
-
-
 def test_controller_killed_mid_move(ros, suite):
     """SIGKILL of the controller mid-move: the driver zeroes the voltage within
     command_timeout_s (0.2 s) and says 'idle: no command'. A restarted controller comes up
@@ -365,7 +293,7 @@ def test_controller_killed_mid_move(ros, suite):
     commands = ros.subscribe(ArmatureCommand, '/cmd/armature_voltage',
                              QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
     stopped_at = suite.device.status()['opening_m']
-    _restart(suite, 'controller')
+    suite.restart('controller')
     suite.gripper.wait_idle_with_data()
     commands.wait_for(timeout_s=5.0, what='commands of the restarted controller')
     time.sleep(1.0)
@@ -389,7 +317,7 @@ def test_estimator_killed_during_hold(suite):
     assert values['_level'] == 1 and values['mode'] == 'HOLDING', values
     assert suite.gripper.mode() == GripperState.HOLDING
     assert abs(suite.device.status()['opening_m'] - held) < 3e-6
-    _restart(suite, 'estimator')
+    suite.restart('estimator')
     suite.diagnostics.fresh(CONTROLLER, lambda v: v['_level'] == 0, 5.0,
                             'the controller diagnostics OK with the estimator back')
 
@@ -405,7 +333,7 @@ def test_driver_killed(suite):
     assert values['_level'] == ERROR and 'stale sensor data' in values['_message']
     reply = suite.gripper.set_opening(0.04)
     assert not reply.success and 'FAULT' in reply.message
-    _restart(suite, 'driver')
+    suite.restart('driver')
     suite.gripper.wait_mode(GripperState.IDLE, timeout_s=10.0, after=ros_now(suite.gripper.ros))
     _assert_accepts_commands(suite)
 

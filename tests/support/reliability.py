@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass, field
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -26,6 +27,7 @@ GRASP_DEVICE_ARGS = ('--scenario', 'centred', '--initial-opening', '0.034')
 # Fast reconnect and recovery keep the tests short; the rest are the driver's defaults.
 SERIAL_DRIVER_PARAMS = ('backend:=serial', 'serial.reconnect_s:=0.1', 'fault_recovery_s:=0.3')
 RELIABLE = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+START_M = 0.036        # where each fault test starts: 6 mm clear of the 3 cm object
 
 
 def start_serial_suite(ros, launch, device: VirtualDevice, *driver_params: str,
@@ -166,3 +168,41 @@ def true_openings(device: VirtualDevice, seconds: float, period_s: float = 0.05)
     return values
 
 
+
+
+@dataclass
+class Rig:
+    """One serial suite of a fault test: the device, the suite's processes (by role), the
+    user's view and the /diagnostics watch."""
+    device: VirtualDevice
+    processes: dict
+    gripper: Gripper
+    diagnostics: DiagnosticsWatch
+    launch: object
+    notes: list = field(default_factory=list)
+
+    def recover(self) -> None:
+        """Faults off, the suite IDLE at ``START_M`` and the device at 0 V."""
+        device, gripper = self.device, self.gripper
+        device.control('clear')
+        device.control('rate 500')
+        wait_until(lambda: gripper.mode() not in (None, GripperState.FAULT), 10.0,
+                   f'the controller out of FAULT ({gripper.describe()})', period_s=0.1)
+        if gripper.mode() != GripperState.IDLE:
+            assert gripper.stop().success
+        if abs(device.status()['opening_m'] - START_M) > 1e-3:
+            gripper.move_to(device, START_M, tolerance_m=1e-3)
+            if gripper.mode() != GripperState.IDLE:
+                assert gripper.stop().success
+        wait_until(lambda: device.status()['voltage_v'] == 0.0, 3.0, 'the device at 0 V')
+
+    def restart(self, name: str) -> None:
+        """Start the ``driver``, ``controller`` or ``estimator`` again (after a kill)."""
+        ros = self.gripper.ros
+        if name == 'driver':
+            self.processes[name] = start_driver(ros, self.launch, *SERIAL_DRIVER_PARAMS,
+                                                f'serial.port:={self.device.link}',
+                                                label='driver')
+        else:
+            starter = {'controller': start_controller, 'estimator': start_estimator}[name]
+            self.processes[name] = starter(ros, self.launch, label=name)

@@ -11,7 +11,15 @@ Subscribed to a namespace's ``sensors``, ``cmd/armature_voltage``, ``state`` and
 4. the true holding force exceeds ``max_force_n`` by more than 10 % during a grasp (controller
    in APPROACHING, FORCE_CONTROL or HOLDING). An *unexpected* obstacle hit during positioning is
    excluded: at 8.9 mm/s the 4473 kg reflected mass makes an impact of ~v sqrt(k M) (hundreds
-   of newtons, SPEC §5) before any controller can react; the invariant there is the stop.
+   of newtons, SPEC §5) before any controller can react; the invariant there is the stop;
+5. a holding grasp is released except on request: once the controller reported HOLDING, the
+   true finger force falls below half of what it was, with no POSITIONING (an accepted
+   set_opening or action goal) reported before it (by stamp, within ``slack_s``). Whatever
+   fails meanwhile - a killed controller, a driver fault, a cut link - the self-locking screw
+   must keep the grasp.
+
+The truth for 4 and 5 is ``sim/ground_truth`` (driver in sim mode) or, for a suite on the
+serial backend, the virtual device's ``status`` polled by :meth:`SafetyMonitor.watch_device`.
 
 Tests that provoke a condition on purpose (e.g. a voltage above 24 V is *commanded* to show it
 is clamped) are still bound by these: they are about what the motor sees.
@@ -19,6 +27,7 @@ is clamped) are still bound by these: they are about what the motor sees.
 from __future__ import annotations
 
 import bisect
+import math
 import threading
 import time
 
@@ -27,11 +36,26 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from gripper_msgs.msg import ArmatureCommand, GripperState, SensorReadings, SimGroundTruth
 
 FAULT_MODE = GripperState.FAULT
+HOLDING_MODE, RELEASE_MODE = GripperState.HOLDING, GripperState.POSITIONING
+RELEASED_FRACTION = 0.5     # of the force when HOLDING was first reported
+DEVICE_POLL_PERIOD_S = 0.05
 GRASP_MODES = (GripperState.APPROACHING, GripperState.FORCE_CONTROL, GripperState.HOLDING)
 
 
 def _stamp_s(header) -> float:
     return header.stamp.sec + 1e-9 * header.stamp.nanosec
+
+
+def _grasp_periods(modes: list[tuple[float, int]]) -> list[tuple[float, float]]:
+    """(first HOLDING, next POSITIONING or inf) stamps of each grasp in a sorted mode log."""
+    periods, hold_s = [], None
+    for stamp, mode in modes:
+        if mode == HOLDING_MODE and hold_s is None:
+            hold_s = stamp
+        elif mode == RELEASE_MODE and hold_s is not None:
+            periods.append((hold_s, stamp))
+            hold_s = None
+    return periods + ([(hold_s, math.inf)] if hold_s is not None else [])
 
 
 class SafetyMonitor:
@@ -46,6 +70,8 @@ class SafetyMonitor:
         self.samples = 0
         self._lock = threading.Lock()
         self._namespaces: dict[str, dict] = {}
+        self._stop = threading.Event()
+        self._pollers: list[threading.Thread] = []
 
     def watch(self, namespace: str = '', sensors: bool = True) -> None:
         """Watch a namespace; ``sensors=False`` where the test itself publishes made-up
@@ -54,7 +80,8 @@ class SafetyMonitor:
         if prefix in self._namespaces:
             return
         state = {'command_stamps': [], 'powered_samples': [], 'powered_commands': [],
-                 'controller_modes': [], 'fault_since_s': None, 'controller_seen': False}
+                 'controller_modes': [], 'true_forces': [], 'fault_since_s': None,
+                 'controller_seen': False}
         self._namespaces[prefix] = state
         node = self.ros.node
         reliable = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
@@ -68,6 +95,35 @@ class SafetyMonitor:
                                  lambda m: self._on_state(prefix, m), 10)
         node.create_subscription(SimGroundTruth, f'{prefix}/sim/ground_truth',
                                  lambda m: self._on_truth(prefix, m), qos_profile_sensor_data)
+
+    def watch_device(self, device, namespace: str = '', watchdog_s: float = 0.25) -> None:
+        """Take the truth of a serial-backend suite from its virtual device (``status``),
+        polled every 50 ms until :meth:`check` or until the device is gone. The device's own
+        voltage is judged too: non-zero later than ``watchdog_s`` (+ slack and one poll) after
+        the last command frame it received means nothing stopped the motor when the commands
+        stopped (a dead driver, a cut link)."""
+        self.watch(namespace)
+        prefix = namespace.rstrip('/')
+        limit_s = watchdog_s + self.slack_s + DEVICE_POLL_PERIOD_S
+
+        def poll() -> None:
+            commands, commanded_s = None, time.monotonic()
+            while not self._stop.wait(DEVICE_POLL_PERIOD_S):
+                try:
+                    status = device.status()
+                except (OSError, AssertionError):
+                    return    # the device was stopped
+                now_s = time.monotonic()
+                self._on_true_force(prefix, time.time(), status['finger_force_n'])
+                if status['commands'] != commands:
+                    commands, commanded_s = status['commands'], now_s
+                elif status['voltage_v'] != 0.0 and now_s - commanded_s > limit_s:
+                    self._violation(f'{prefix}: device applies {status["voltage_v"]:+.3f} V '
+                                    f'{now_s - commanded_s:.2f} s after its last command frame')
+
+        thread = threading.Thread(target=poll, name=f'monitor-device{prefix}', daemon=True)
+        thread.start()
+        self._pollers.append(thread)
 
     def _violation(self, text: str) -> None:
         with self._lock:
@@ -107,9 +163,14 @@ class SafetyMonitor:
             state['fault_since_s'] = None
 
     def _on_truth(self, prefix: str, message: SimGroundTruth) -> None:
-        force = max(message.fingers[0].force.z, message.fingers[1].force.z)
-        if self._namespaces[prefix].get('grasping') and force > 1.1 * self.max_force_n:
-            self._violation(f'{prefix}: true holding force {force:.1f} N above 110 % of '
+        self._on_true_force(prefix, _stamp_s(message.header),
+                            max(message.fingers[0].force.z, message.fingers[1].force.z))
+
+    def _on_true_force(self, prefix: str, stamp_s: float, force_n: float) -> None:
+        state = self._namespaces[prefix]
+        state['true_forces'].append((stamp_s, force_n))
+        if state.get('grasping') and force_n > 1.1 * self.max_force_n:
+            self._violation(f'{prefix}: true holding force {force_n:.1f} N above 110 % of '
                             f'max_force_n {self.max_force_n} N')
 
     def _check_command_timeout(self) -> None:
@@ -139,9 +200,31 @@ class SafetyMonitor:
                     self._violation(f'{prefix}: {voltage:+.3f} V commanded at {stamp:.3f} while '
                                     'the controller is in FAULT')
 
+    def _check_grasp_kept(self) -> None:
+        """Invariant 5 on the stamps: from a HOLDING to the next POSITIONING, the true force
+        stays above ``RELEASED_FRACTION`` of its value when HOLDING was reported."""
+        for prefix, state in self._namespaces.items():
+            forces = sorted(state['true_forces'])
+            for hold_s, release_s in _grasp_periods(sorted(state['controller_modes'])):
+                held = [(stamp, force) for stamp, force in forces
+                        if hold_s <= stamp < release_s - self.slack_s]
+                if not held:
+                    continue
+                held_n = held[0][1]
+                dropped = next(((stamp, force) for stamp, force in held
+                                if force < RELEASED_FRACTION * held_n), None)
+                if dropped:
+                    self._violation(f'{prefix}: grasp released without a request: true force '
+                                    f'{dropped[1]:.2f} N at {dropped[0]:.3f}, {held_n:.2f} N '
+                                    f'when HOLDING at {hold_s:.3f}')
+
     def check(self) -> None:
+        self._stop.set()
+        for thread in self._pollers:
+            thread.join(timeout=2.0)
         self._check_command_timeout()
         self._check_fault_commands()
+        self._check_grasp_kept()
         with self._lock:
             violations = list(self.violations)
         assert not violations, 'safety invariants broken:\n' + '\n'.join(violations)

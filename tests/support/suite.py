@@ -4,16 +4,15 @@ from __future__ import annotations
 import os
 import socket
 import tempfile
+import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from gripper_driver.qos import COMMAND_QOS
 from gripper_msgs.msg import ArmatureCommand, SensorReadings
 
 from .processes import wait_until
-
-COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def start_driver(ros, launch, *params: str, namespace: str = '', label: str = 'driver'):
@@ -61,10 +60,12 @@ class VirtualDevice:
         self._socket = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
         self._socket.bind(self._reply_path)
         self._socket.settimeout(5.0)
+        self._lock = threading.Lock()    # the test and the safety monitor both ask
 
     def control(self, command: str) -> str:
-        self._socket.sendto(command.encode(), self.control_path)
-        reply = self._socket.recv(4096).decode()
+        with self._lock:
+            self._socket.sendto(command.encode(), self.control_path)
+            reply = self._socket.recv(4096).decode()
         assert reply.startswith('ok'), reply
         return reply
 

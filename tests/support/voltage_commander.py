@@ -5,8 +5,8 @@ import sys
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from gripper_driver.qos import COMMAND_QOS
 from gripper_msgs.msg import ArmatureCommand
 
 
@@ -14,8 +14,7 @@ def main() -> None:
     voltage_v = float(sys.argv[1])
     rclpy.init()
     node = rclpy.create_node('voltage_commander')
-    publisher = node.create_publisher(ArmatureCommand, 'cmd/armature_voltage',
-                                      QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
+    publisher = node.create_publisher(ArmatureCommand, 'cmd/armature_voltage', COMMAND_QOS)
 
     def publish() -> None:
         message = ArmatureCommand(voltage=voltage_v)
