@@ -42,11 +42,9 @@ lint: setup
 	$(VENV)/bin/ruff check .
 
 test: setup lint
-	$(VPY) -m pytest tests -q --timeout=$(TEST_TIMEOUT_S) --reruns 2 --reruns-delay 2 \
-		--ignore=tests/reliability
+	$(VPY) -m pytest tests -q --timeout=$(TEST_TIMEOUT_S) --reruns 2 --reruns-delay 2
 
-# Fault injection and property-based bad input (about 7 min); not yet stable enough on a
-# loaded 2-core CI machine to gate a landing (see the closing note of the reliability issue).
+# Only the fault injection, the outside tester and the property-based bad input (about 8 min).
 reliability: setup
 	$(VPY) -m pytest tests/reliability -q --timeout=$(TEST_TIMEOUT_S) --reruns 2
 

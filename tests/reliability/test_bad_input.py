@@ -238,19 +238,34 @@ def test_non_finite_voltage_commands_are_counted_and_dropped(suite, voltages):
     publisher = suite.voltage
     wait_until(lambda: publisher.get_subscription_count() >= 1, 10.0,
                'the driver subscribed to cmd/armature_voltage')
-    refused = int(suite.diagnostics.fresh('gripper_driver: driver')['guard_refused_non_finite'])
-    for voltage in voltages:
-        # The driver keeps only the newest command (depth 1) and the controller publishes at
-        # the sample rate too, so each value is sent a few times for one to be taken.
-        for _ in range(5):
-            message = ArmatureCommand(voltage=voltage)
-            message.header.stamp = suite.ros.node.get_clock().now().to_msg()
-            publisher.publish(message)
-            time.sleep(0.01)
+    def refused_count(predicate=lambda count: True, timeout_s: float = 8.0) -> int | None:
+        try:
+            values = suite.diagnostics.fresh(
+                'gripper_driver: driver',
+                lambda v: predicate(int(v['guard_refused_non_finite'])), timeout_s)
+        except TimeoutError:
+            return None
+        return int(values['guard_refused_non_finite'])
+
+    refused = refused_count()
+    sent, after = 0, None
+    # The driver keeps only the newest command (depth 1) and the controller publishes at the
+    # sample rate too, so a value may be overwritten before the driver's loop takes it: the
+    # values are sent again (5 times each per round) until the driver has counted one.
+    for _ in range(5):
+        for voltage in voltages:
+            for _ in range(5):
+                message = ArmatureCommand(voltage=voltage)
+                message.header.stamp = suite.ros.node.get_clock().now().to_msg()
+                publisher.publish(message)
+                sent += 1
+                time.sleep(0.01)
+        after = refused_count(lambda count: count > refused, timeout_s=2.5)
+        if after is not None:
+            break
     suite.assert_no_motion(before, f'voltages {voltages}')
-    after = suite.diagnostics.fresh('gripper_driver: driver',
-                                    lambda v: int(v['guard_refused_non_finite']) > refused)
-    assert int(after['guard_refused_non_finite']) <= refused + 5 * len(voltages)
+    assert after is not None, f'the driver counted none of {sent} non-finite commands'
+    assert after <= refused + sent
     suite.alive()
 
 

@@ -186,15 +186,30 @@ class Rig:
         device, gripper = self.device, self.gripper
         device.control('clear')
         device.control('rate 500')
-        wait_until(lambda: gripper.mode() not in (None, GripperState.FAULT), 10.0,
-                   f'the controller out of FAULT ({gripper.describe()})', period_s=0.1)
-        if gripper.mode() != GripperState.IDLE:
-            assert gripper.stop().success
+        self.stop_out_of_fault()
         if abs(device.status()['opening_m'] - START_M) > 1e-3:
             gripper.move_to(device, START_M, tolerance_m=1e-3)
             if gripper.mode() != GripperState.IDLE:
                 assert gripper.stop().success
         wait_until(lambda: device.status()['voltage_v'] == 0.0, 3.0, 'the device at 0 V')
+
+    def stop_out_of_fault(self, timeout_s: float = 15.0) -> None:
+        """Wait for a state published from now on that is not FAULT, then ``stop``; again if
+        the stop is refused (a restarted driver or a cleared fault can bring a short FAULT of
+        stale data after the controller already left it)."""
+        gripper = self.gripper
+        deadline = time.monotonic() + timeout_s
+        while True:
+            after = ros_now(gripper.ros)
+            gripper.state.wait_for(
+                lambda m, after=after: _stamp(m) > after and m.mode != GripperState.FAULT,
+                max(0.5, deadline - time.monotonic()),
+                f'the controller out of FAULT ({gripper.describe()})')
+            reply = gripper.stop()
+            if reply.success:
+                return
+            assert time.monotonic() < deadline, f'stop refused: {reply.message}'
+            time.sleep(0.2)
 
     def restart(self, name: str) -> None:
         """Start the ``driver``, ``controller`` or ``estimator`` again (after a kill)."""
