@@ -13,7 +13,7 @@ PACKAGE_SOURCES := $(shell find $(PY_PACKAGES) config -type f \( -name "*.py" -o
 TEST_TIMEOUT_S ?= 300
 # A failed test is re-run up to twice (real processes on a loaded 2-core machine), except a
 # broken safety invariant: that fails the run the first time.
-RERUNS := --reruns 2 --reruns-delay 2 --rerun-except "safety invariants broken"
+RERUNS := --reruns 2 --reruns-delay 2 --rerun-except "safety invariants broken" -rfER
 
 # The project's own commands need no `source` step.
 export AMENT_PREFIX_PATH := $(abspath $(VENV))
