@@ -69,27 +69,31 @@ MAX_VOLTAGE_V = 24.0
 STATE_RATE_HZ = 50.0
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 MODES = {v: k for k, v in vars(GripperState).items() if k.isupper() and isinstance(v, int)}
-# (action, argument, seconds to let it act): ~11.5 s per cycle on the centred 3 cm object.
+# (action, argument, seconds to let it act): ~13 s per cycle on the centred 3 cm object
+# (the 15 mm opening move has T* = 1.8 s).
 # The grasp names the object's width (3 cm) as a user who knows it would: fast travel to 1 mm
 # short, the gentle approach (about 3.5 s for the last mm: the impact on a stiff object is
 # ~v sqrt(k M)), the hold; about 6 s from 45 mm on the closed-loop model.
-LOAD_CYCLE = (('set_opening', 0.045, 2.5), ('set_force', SetForce.Request.MEDIUM, 8.0),
+LOAD_CYCLE = (('set_opening', 0.045, 4.0), ('set_force', SetForce.Request.MEDIUM, 8.0),
               ('stop', None, 1.0))
 OBJECT_WIDTH_M = 0.03
 
 
-def _outcomes(state: GripperState) -> list[str]:
-    """What a change of controller state says about the scripted load's requests."""
-    found = []
-    if state.mode == GripperState.HOLDING:
-        found.append('grasps held')
-    if state.mode == GripperState.POSITIONING and state.at_target:
-        found.append('moves at target')
-    for words, name in (('timed out', 'timed out'), ('stalled', 'stalled'),
-                        ('unexpected contact', 'unexpected contact')):
-        if words in state.detail:
-            found.append(name)
-    return found
+def _outcome(action: str, since_s: float, states: list) -> tuple[list[str], float | None]:
+    """What became of one request of the load, from the controller states received while it
+    had its time (``state_log`` rows): the outcome names and the seconds to the goal (at
+    target / HOLDING), None if not reached."""
+    goal = {'set_opening': lambda mode, at_target: mode == GripperState.POSITIONING and at_target,
+            'set_force': lambda mode, at_target: mode == GripperState.HOLDING}.get(action)
+    if goal is None:
+        return [], None
+    reached_s = next((arrival - since_s for arrival, mode, at_target, _ in states
+                      if goal(mode, at_target)), None)
+    names = {'set_opening': ('moves at target', 'moves not at target'),
+             'set_force': ('grasps held', 'grasps not held')}[action]
+    found = [names[0] if reached_s is not None else names[1]]
+    return found + [words for words in ('timed out', 'stalled', 'unexpected contact')
+                    if any(words in detail for _, _, _, detail in states)], reached_s
 
 
 @dataclass
@@ -111,7 +115,9 @@ class Observed:
     states: list = field(default_factory=list)        # (arrival, mode, opening)
     truth_scenarios: set = field(default_factory=set)
     contact_count: int = 0
+    state_log: list = field(default_factory=list)     # (arrival, mode, at_target, detail)
     outcomes: collections.Counter = field(default_factory=collections.Counter)
+    times_to_goal_s: dict = field(default_factory=lambda: collections.defaultdict(list))
     latest_state: GripperState | None = None
     recording: bool = False
 
@@ -159,13 +165,11 @@ class Suite:
             self.observed.contact_count += 1
 
     def _on_state(self, message: GripperState) -> None:
-        previous = self.observed.latest_state
         self.observed.latest_state = message
         if self.observed.recording:
             self.observed.states.append((time.monotonic(), message.mode, message.opening))
-            if previous is None or (previous.mode, previous.detail) != (message.mode,
-                                                                         message.detail):
-                self.observed.outcomes.update(_outcomes(message))
+            self.observed.state_log.append((time.monotonic(), message.mode, message.at_target,
+                                            message.detail))
 
     def _on_truth(self, message: SimGroundTruth) -> None:
         if self.observed.recording:
@@ -230,6 +234,17 @@ class Suite:
             return
         counts['accepted' if reply.success else 'refused'] += 1
 
+    def judge(self, action: str, since_s: float) -> None:
+        """Count what became of the request ``action`` sent at ``since_s`` (monotonic)."""
+        log = self.observed.state_log
+        first = len(log)
+        while first > 0 and log[first - 1][0] >= since_s:
+            first -= 1
+        names, reached_s = _outcome(action, since_s, log[first:])
+        self.observed.outcomes.update(names)
+        if reached_s is not None:
+            self.observed.times_to_goal_s[action].append(reached_s)
+
 
 class Load:
     """Cycles LOAD_CYCLE on the loaded suites in a thread until stopped."""
@@ -242,10 +257,13 @@ class Load:
     def _run(self) -> None:
         while not self._stop.is_set():
             for action, argument, hold_s in LOAD_CYCLE:
+                sent_s = time.monotonic()
                 for suite in self.suites:
                     suite.command(action, argument)
                 if self._stop.wait(hold_s):
                     return
+                for suite in self.suites:
+                    suite.judge(action, sent_s)
 
     def start(self) -> None:
         self._thread.start()
@@ -308,6 +326,8 @@ def suite_figures(suite: Suite, diagnostics: Diagnostics, resources: dict, durat
         'truth_scenarios': sorted(o.truth_scenarios),
         'load': dict(suite.load_counts) if suite.spec.loaded else None,
         'outcomes': dict(o.outcomes),
+        'times_to_goal_s': {action: p50_p99_max(times) for action, times in
+                            o.times_to_goal_s.items()},
     }
 
 
@@ -437,8 +457,8 @@ def report(result: dict) -> str:
     out.append(table(['ns', 'max |V| sensors', f'samples > {MAX_VOLTAGE_V:g} V',
                       'fault samples', 'max |V| commanded', 'FAULT mode', 'modes seen'], rows,
                      title='safety invariants seen'))
-    outcome_names = ('grasps held', 'moves at target', 'timed out', 'stalled',
-                     'unexpected contact')
+    outcome_names = ('moves at target', 'moves not at target', 'grasps held',
+                     'grasps not held', 'timed out', 'stalled', 'unexpected contact')
     rows = [[f['namespace'], *f['load'].values(),
              *(f['outcomes'].get(name, 0) for name in outcome_names)]
             for f in figures if f['load']]
@@ -446,7 +466,13 @@ def report(result: dict) -> str:
         out.append(table(['ns', 'commands sent', 'accepted', 'refused', 'failed',
                           *outcome_names], rows,
                          title='scripted load (set_opening / set_force MEDIUM / stop) and '
-                         'what the controller made of it (state changes)'))
+                         'what became of each request in its time (controller states)'))
+    rows = [[f['namespace'], action, f'{p50:.2f}', f'{worst:.2f}']
+            for f in figures for action, (p50, _, worst) in f['times_to_goal_s'].items()]
+    if rows:
+        out.append(table(['ns', 'request', 'p50 s', 'max s'], rows,
+                         title='time from the request to its goal (set_opening: at target; '
+                         'set_force: HOLDING), requests that reached it'))
     if result['crosstalk']:
         out.append('crosstalk checks:\n' + '\n'.join(
             f'  [{"ok" if passed else "FAIL"}] {text}' for text, passed in result['crosstalk']))

@@ -45,9 +45,15 @@ class ControllerConfig:
       approach_contact_threshold_n = 2: contact detection while approaching (raw sample), at
         most half the target force.
     Approach (m, m/s):
-      approach_gap_m = 1.0e-3: with an expected width, travel time-optimally to width + gap;
-        the gap absorbs ~110 ms of loop latency at full speed (a late switch over a real
-        DDS chain on a loaded machine must not reach the object at 8.9 mm/s: ~500 N).
+      approach_gap_m = 3.1e-3: with an expected width, travel time-optimally to width + gap.
+        The gap is what the fingers can cover when the controller stalls at full speed and
+        only a watchdog stops them: 8.86 mm/s x 0.25 s (the board's watchdog, the later of it
+        and the driver's 0.2 s command timeout) + the 0.81 mm coast at 0 V (v / c2, eq. 2.16:
+        a watchdog gives 0 V, not the braking -U) = 3.02 mm. A 1 kHz soak on a
+        loaded 2-core machine saw controller stalls of 190 ms; with a 1 mm gap one such stall
+        during the travel met the object at 4.3 mm/s (over 100 N on the closed-loop model).
+        The slow approach is safe against the same stalls: at speed k d it covers k d x
+        0.25 s = d at most before a watchdog stops it, and it aims short of the face.
       approach_gain_per_s = 4: approach speed k (opening - expected width - margin) above
         the contact speed, so the fingers slow down exponentially towards the expected face.
       approach_margin_m = 0.06e-3: the slow-down aims this far short of the expected face, so
@@ -78,7 +84,7 @@ class ControllerConfig:
     high_force_n: float = 25.0
     contact_force_threshold_n: float = 3.0
     approach_contact_threshold_n: float = 2.0
-    approach_gap_m: float = 1.0e-3
+    approach_gap_m: float = 3.1e-3
     approach_gain_per_s: float = 4.0
     approach_margin_m: float = 0.06e-3
     contact_speed_m_per_s: float = 0.05e-3
