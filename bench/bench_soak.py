@@ -63,6 +63,7 @@ from gripper_msgs.msg import (
 from gripper_msgs.srv import SetForce, SetOpening
 from support.processes import wait_until
 from support.ros_client import RosClient
+from support.safety_monitor import SafetyMonitor
 from support.suite import VirtualDevice, start_suite
 
 MAX_VOLTAGE_V = 24.0
@@ -133,6 +134,10 @@ class Suite:
         self.launch = RecordingLauncher(launch, f'{self.prefix.strip("/")}-' if self.prefix
                                         else '')
         self.observed = Observed()
+        # The tests' safety monitor judges the soak too (commands, state and, on the serial
+        # backend, the device's truth; the sensors are judged by this observer itself).
+        self.monitor = SafetyMonitor(ros)
+        self.safety_violations: list[str] = []
         self.subscriptions = []
         self.load_counts = {'sent': 0, 'accepted': 0, 'refused': 0, 'failed': 0}
 
@@ -178,11 +183,13 @@ class Suite:
     def start(self) -> None:
         self._subscribe()
         spec = self.spec
+        self.monitor.watch(spec.namespace, sensors=False)
         rate = f'rate_hz:={float(spec.rate_hz)!r}'
         if spec.backend == 'serial':
             device = VirtualDevice(self.launch, '--rate-hz', f'{spec.rate_hz:g}', '--scenario',
                                    spec.scenario, '--initial-opening',
                                    f'{spec.initial_opening_m!r}')
+            self.monitor.watch_device(device, spec.namespace)
             params = ['backend:=serial', f'serial.port:={device.link}', rate]
         else:
             params = ['backend:=sim', f'sim.scenario:={spec.scenario}',
@@ -206,6 +213,7 @@ class Suite:
             o.sensors.start()
         else:
             o.sensors.stop()
+            self.safety_violations = self.monitor.finish()
         o.recording = on
 
     def close(self) -> None:
@@ -326,6 +334,8 @@ def suite_figures(suite: Suite, diagnostics: Diagnostics, resources: dict, durat
         'truth_scenarios': sorted(o.truth_scenarios),
         'load': dict(suite.load_counts) if suite.spec.loaded else None,
         'outcomes': dict(o.outcomes),
+        'safety_violations': suite.safety_violations,
+        'peak_true_force_n': suite.monitor.peak_true_force_n(suite.spec.namespace),
         'times_to_goal_s': {action: p50_p99_max(times) for action, times in
                             o.times_to_goal_s.items()},
     }
@@ -453,10 +463,17 @@ def report(result: dict) -> str:
     for f in figures:
         rows.append([f['namespace'], f'{f["max_abs_voltage_v"]:.3f}', f['over_voltage_samples'],
                      f['fault_samples'], f'{f["max_abs_command_v"]:.3f}',
-                     'yes' if f['fault_mode_seen'] else 'no', ' '.join(f['modes_seen'])])
+                     'yes' if f['fault_mode_seen'] else 'no',
+                     f'{f["peak_true_force_n"]:.2f}', len(f['safety_violations']),
+                     ' '.join(f['modes_seen'])])
     out.append(table(['ns', 'max |V| sensors', f'samples > {MAX_VOLTAGE_V:g} V',
-                      'fault samples', 'max |V| commanded', 'FAULT mode', 'modes seen'], rows,
-                     title='safety invariants seen'))
+                      'fault samples', 'max |V| commanded', 'FAULT mode', 'peak true force N',
+                      'monitor violations', 'modes seen'], rows,
+                     title='safety invariants seen (monitor: tests/support/safety_monitor.py, '
+                     'device truth on the serial backend)'))
+    for f in figures:
+        for line in f['safety_violations'][:10]:
+            out.append(f'  violation: {line}')
     outcome_names = ('moves at target', 'moves not at target', 'grasps held',
                      'grasps not held', 'timed out', 'stalled', 'unexpected contact')
     rows = [[f['namespace'], *f['load'].values(),

@@ -218,7 +218,9 @@ class SafetyMonitor:
                                     f'{dropped[1]:.2f} N at {dropped[0]:.3f}, {held_n:.2f} N '
                                     f'when HOLDING at {hold_s:.3f}')
 
-    def check(self) -> None:
+    def finish(self) -> list[str]:
+        """Stop polling, judge the invariants evaluated on the stamps, return every
+        violation (at most 50)."""
         self._stop.set()
         for thread in self._pollers:
             thread.join(timeout=2.0)
@@ -226,5 +228,13 @@ class SafetyMonitor:
         self._check_fault_commands()
         self._check_grasp_kept()
         with self._lock:
-            violations = list(self.violations)
+            return list(self.violations)
+
+    def peak_true_force_n(self, namespace: str = '') -> float:
+        """The largest true finger force seen in ``namespace`` (NaN without truth)."""
+        forces = self._namespaces[namespace.rstrip('/')]['true_forces']
+        return max((force for _, force in forces), default=math.nan)
+
+    def check(self) -> None:
+        violations = self.finish()
         assert not violations, 'safety invariants broken:\n' + '\n'.join(violations)
