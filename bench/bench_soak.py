@@ -70,12 +70,12 @@ MAX_VOLTAGE_V = 24.0
 STATE_RATE_HZ = 50.0
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 MODES = {v: k for k, v in vars(GripperState).items() if k.isupper() and isinstance(v, int)}
-# (action, argument, seconds to let it act): ~13 s per cycle on the centred 3 cm object
+# (action, argument, seconds to let it act): ~15 s per cycle on the centred 3 cm object
 # (the 15 mm opening move has T* = 1.8 s).
 # The grasp names the object's width (3 cm) as a user who knows it would: fast travel to 1 mm
-# short, the gentle approach (about 3.5 s for the last mm: the impact on a stiff object is
-# ~v sqrt(k M)), the hold; about 6 s from 45 mm on the closed-loop model.
-LOAD_CYCLE = (('set_opening', 0.045, 4.0), ('set_force', SetForce.Request.MEDIUM, 8.0),
+# short, the gentle approach (the impact on a stiff object is ~v sqrt(k M)), the hold: 6.9 s
+# from 45 mm on the closed-loop model.
+LOAD_CYCLE = (('set_opening', 0.045, 4.0), ('set_force', SetForce.Request.MEDIUM, 10.0),
               ('stop', None, 1.0))
 OBJECT_WIDTH_M = 0.03
 

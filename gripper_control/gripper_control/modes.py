@@ -52,10 +52,12 @@ class ControllerConfig:
         a watchdog gives 0 V, not the braking -U) = 3.02 mm. A 1 kHz soak on a
         loaded 2-core machine saw controller stalls of 190 ms; with a 1 mm gap one such stall
         during the travel met the object at 4.3 mm/s (over 100 N on the closed-loop model).
-        The slow approach is safe against the same stalls: at speed k d it covers k d x
-        0.25 s = d at most before a watchdog stops it, and it aims short of the face.
-      approach_gain_per_s = 4: approach speed k (opening - expected width - margin) above
+      approach_gain_per_s = 2: approach speed k (opening - expected width - margin) above
         the contact speed, so the fingers slow down exponentially towards the expected face.
+        k T <= 0.5 for the 0.25 s a watchdog may take to stop a stalled controller: in such a
+        stall the fingers cover at most half the remaining distance. With k = 4 (k T = 1) the
+        closed loop with 0-20 ms latency and stalls met a 1e6 N/m object at 2.4 mm/s (56 N
+        for a 12 N target); a 1 kHz soak on a loaded 2-core machine saw up to 300 N.
       approach_margin_m = 0.06e-3: the slow-down aims this far short of the expected face, so
         the fingers are at contact speed before they can touch despite the potentiometer's
         +/-0.035 mm quantisation.
@@ -85,7 +87,7 @@ class ControllerConfig:
     contact_force_threshold_n: float = 3.0
     approach_contact_threshold_n: float = 2.0
     approach_gap_m: float = 3.1e-3
-    approach_gain_per_s: float = 4.0
+    approach_gain_per_s: float = 2.0
     approach_margin_m: float = 0.06e-3
     contact_speed_m_per_s: float = 0.05e-3
     contact_speed_per_n_m_per_s: float = 0.004e-3
