@@ -143,6 +143,7 @@ class SafetyMonitor:
         state['controller_seen'] = True
         state['controller_modes'].append((_stamp_s(message.header), message.mode))
         state['grasping'] = message.mode in GRASP_MODES
+        state['mode_name'] = f'mode {message.mode}: {message.detail}'
 
     def _on_sensors(self, prefix: str, message: SensorReadings) -> None:
         self.samples += 1
@@ -171,7 +172,8 @@ class SafetyMonitor:
         state['true_forces'].append((stamp_s, force_n))
         if state.get('grasping') and force_n > 1.1 * self.max_force_n:
             self._violation(f'{prefix}: true holding force {force_n:.1f} N above 110 % of '
-                            f'max_force_n {self.max_force_n} N')
+                            f'max_force_n {self.max_force_n} N at {stamp_s:.3f} (controller '
+                            f'{state.get("mode_name", "?")})')
 
     def _check_command_timeout(self) -> None:
         """Invariant 2 on the stamps (sampling time vs command publish time), evaluated after
