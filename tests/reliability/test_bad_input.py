@@ -58,11 +58,6 @@ class Rig:
         self.gripper.wait_idle_with_data()
         self.launch = launch
 
-    def stop(self) -> None:
-        """Stop the suite's processes and the device (the test logs stay with the launcher)."""
-        for process in (*reversed(list(self.processes.values())), self.device.process):
-            process.stop()
-
     def alive(self) -> None:
         for name, process in self.processes.items():
             assert process.alive(), f'{name} crashed:\n{process.log()[-3000:]}'
@@ -91,22 +86,9 @@ class Rig:
         self.still()
 
 
-_RIGS: list[Rig] = []
-
-
 @pytest.fixture(scope='module')
 def rig(ros, module_launch):
-    """One suite for the module. A re-run of a failed test may build the rig again while the
-    first one still runs: two drivers and two controllers on the same topics would break
-    every following test, so an earlier rig of this module is stopped first."""
-    while _RIGS:
-        _RIGS.pop().stop()
-    rig = Rig(ros, module_launch)
-    _RIGS.append(rig)
-    yield rig
-    if rig in _RIGS:
-        _RIGS.remove(rig)
-        rig.stop()
+    return Rig(ros, module_launch)
 
 
 @pytest.fixture
