@@ -34,6 +34,9 @@ class SerialBackend(Backend):
         self._reconnect_s = parameters['serial.reconnect_s']
         self._port: serial.Serial | None = None
         self._lock = threading.Lock()
+        # Held while a COMMAND frame is written and while the port is closed: pyserial's
+        # write on a port another thread has just closed fails with a TypeError (fd None).
+        self._write_lock = threading.Lock()
         self._samples: deque[RawSample] = deque(maxlen=1000)
         self._parser = FrameParser()
         self._stop = threading.Event()
@@ -69,10 +72,11 @@ class SerialBackend(Backend):
             port, self._port = self._port, None
             self._detail = f'{self._port_name}: {why}'
         if port is not None:
-            try:
-                port.close()
-            except (OSError, serial.SerialException):
-                pass
+            with self._write_lock:
+                try:
+                    port.close()
+                except (OSError, serial.SerialException):
+                    pass
 
     def _read_loop(self) -> None:
         while not self._stop.is_set():
@@ -121,17 +125,18 @@ class SerialBackend(Backend):
     def apply_voltage(self, voltage_v: float) -> None:
         """Send a COMMAND frame; a full output buffer drops it (counted), a failed port is
         left to the reader thread to close and reopen."""
-        port = self._port
-        if port is None:
-            return
-        self._sequence += 1
-        try:
-            port.write(encode_command(self._sequence, voltage_v))
-        except serial.SerialTimeoutException:
-            self._dropped_commands += 1
-        except (OSError, serial.SerialException) as error:
-            self._detail = f'{self._port_name}: write failed ({error})'
-            self._write_failed = True
+        with self._write_lock:
+            port = self._port
+            if port is None:
+                return
+            self._sequence += 1
+            try:
+                port.write(encode_command(self._sequence, voltage_v))
+            except serial.SerialTimeoutException:
+                self._dropped_commands += 1
+            except (OSError, serial.SerialException) as error:
+                self._detail = f'{self._port_name}: write failed ({error})'
+                self._write_failed = True
 
     def link_state(self) -> LinkState:
         counters = self._parser.counters
