@@ -12,7 +12,7 @@ import sys
 import pytest
 
 from support.domain import isolate_session
-from support.processes import ManagedProcess, executable
+from support.processes import ManagedProcess, executable, stop_leftovers
 
 DOMAIN_ID = isolate_session()
 
@@ -23,6 +23,13 @@ def pytest_configure(config: pytest.Config) -> None:
 
 def pytest_report_header(config: pytest.Config) -> str:
     return f'ROS_DOMAIN_ID={DOMAIN_ID}, discovery LOCALHOST'
+
+
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    """No process outlives the session, whatever a fixture (or a re-run) left behind."""
+    leftovers = stop_leftovers()
+    if leftovers:
+        print(f'\nstopped processes left running by their fixtures: {", ".join(leftovers)}')
 
 
 @pytest.hookimpl(hookwrapper=True)

@@ -14,7 +14,7 @@ import time
 
 from gripper_driver.serial_backend import SerialBackend
 
-RACE_S = 2.0   # open-and-close cycles for this long (the old code failed within 0.1 s)
+RACE_S = 2.0   # open-and-close cycles for this long (the code without the lock failed 5 of 5 runs)
 
 
 def test_a_command_write_never_meets_a_port_being_closed():

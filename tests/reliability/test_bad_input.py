@@ -56,7 +56,6 @@ class Rig:
         wait_until(lambda: self.voltage.get_subscription_count() >= 1, 10.0,
                    'the driver subscribed to cmd/armature_voltage')
         self.gripper.wait_idle_with_data()
-        self.launch = launch
 
     def alive(self) -> None:
         for name, process in self.processes.items():
@@ -86,14 +85,16 @@ class Rig:
         self.still()
 
 
-@pytest.fixture(scope='module')
-def rig(ros, module_launch):
-    return Rig(ros, module_launch)
+@pytest.fixture
+def rig(ros, launch):
+    """A suite for each test function (shared by its examples). Not module-scoped: a re-run
+    (pytest-rerunfailures) of a test rebuilt a module-scoped suite beside the live one, two
+    drivers then served the same topics and every later test failed."""
+    return Rig(ros, launch)
 
 
 @pytest.fixture
-def suite(request, rig):
-    request.node.gripper_processes = rig.launch.processes
+def suite(rig):
     time.sleep(0.3)   # the safety monitor's subscriptions are matched first
     rig.alive()
     if rig.gripper.mode() not in (GripperState.IDLE, None):
@@ -183,7 +184,7 @@ def _declared(ros, node: str) -> list[str]:
     return sorted(reply.result.names)
 
 
-@pytest.fixture(scope='module')
+@pytest.fixture
 def declared(ros, rig):
     return {node: _declared(ros, node) for node in NODES}
 
@@ -288,11 +289,11 @@ def test_huge_voltage_commands_are_clamped(suite, voltage):
     suite.alive()
 
 
-@pytest.fixture(scope='module')
-def alone(ros, module_launch):
+@pytest.fixture
+def alone(ros, launch):
     """An estimator and a controller alone in namespace /alone, fed by the test."""
-    processes = {'estimator': start_estimator(ros, module_launch, '/alone', 'estimator_alone'),
-                 'controller': start_controller(ros, module_launch, '/alone', 'controller_alone')}
+    processes = {'estimator': start_estimator(ros, launch, '/alone', 'estimator_alone'),
+                 'controller': start_controller(ros, launch, '/alone', 'controller_alone')}
     publisher = ros.publisher(SensorReadings, '/alone/sensors', 10)
     commands = ros.subscribe(ArmatureCommand, '/alone/cmd/armature_voltage',
                              QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
@@ -317,12 +318,11 @@ RANDOM_READINGS = st.fixed_dictionaries({
 @settings(max_examples=10, deadline=None, derandomize=True,
           suppress_health_check=list(HealthCheck))
 @given(readings=st.lists(RANDOM_READINGS, min_size=1, max_size=5))
-def test_random_sensor_readings_into_estimator_and_controller(request, ros, module_launch,
-                                                             alone, safety_monitor, readings):
+def test_random_sensor_readings_into_estimator_and_controller(ros, alone, safety_monitor,
+                                                             readings):
     """Random readings (NaN, inf, huge; random fault flags) never crash the estimator or the
     controller and never make the controller command a voltage (it has no intent: IDLE or
     FAULT, 0 V). Good readings afterwards bring it back to IDLE with a finite opening."""
-    request.node.gripper_processes = module_launch.processes
     processes, publisher, commands, gripper = alone
     safety_monitor.watch('/alone', sensors=False)   # the sensors there are made up
     wait_until(lambda: publisher.get_subscription_count() >= 2, 10.0,

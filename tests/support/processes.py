@@ -25,7 +25,13 @@ def executable(name: str) -> str:
 
 
 class ManagedProcess:
-    """One subprocess with its log; ``stop()`` sends SIGINT, then SIGKILL after a timeout."""
+    """One subprocess with its log; ``stop()`` sends SIGINT, then SIGKILL after a timeout.
+
+    Every instance is kept in ``started`` so that :func:`stop_leftovers` can stop those a
+    fixture failed to stop (a leaked suite would load the machine and serve its topics to the
+    tests after it)."""
+
+    started: list[ManagedProcess] = []
 
     def __init__(self, name: str, argv: list[str], env: dict[str, str] | None = None,
                  log_dir: pathlib.Path | None = None) -> None:
@@ -37,6 +43,7 @@ class ManagedProcess:
         self.process = subprocess.Popen(
             argv, stdout=self._log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
             env={**os.environ, **(env or {})}, start_new_session=True)
+        ManagedProcess.started.append(self)
 
     @property
     def pid(self) -> int:
@@ -74,6 +81,15 @@ class ManagedProcess:
         if self.alive():
             os.killpg(self.process.pid, signal.SIGKILL)
             self.process.wait(timeout=10.0)
+
+
+def stop_leftovers() -> list[str]:
+    """Stop every process of the session still alive; return their names."""
+    alive = [process for process in ManagedProcess.started if process.alive()]
+    for process in alive:
+        process.stop(timeout_s=5.0)
+    ManagedProcess.started.clear()
+    return [process.name for process in alive]
 
 
 def wait_until(predicate, timeout_s: float, what: str, period_s: float = 0.05):
