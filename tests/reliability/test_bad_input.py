@@ -111,6 +111,17 @@ def _refused(reply) -> bool:
     return True
 
 
+def _judge(suite, reply, bad: bool, before: float, request: str) -> None:
+    """A bad request is refused and moves nothing; a good one that was taken is halted; the
+    suite is alive either way."""
+    if bad:
+        assert _refused(reply), f'{request} accepted: {reply.message}'
+        suite.assert_no_motion(before, request)
+    elif not _refused(reply):
+        suite.halt()
+    suite.alive()
+
+
 # services ------------------------------------------------------------------------------------
 
 @FEW
@@ -119,12 +130,7 @@ def test_set_opening_refuses_bad_openings(suite, opening):
     before = suite.still()
     reply = suite.ros.call(SetOpening, '/set_opening', SetOpening.Request(opening=opening))
     finite_in_stroke = math.isfinite(opening) and 0.0038 <= opening <= 0.0744
-    if not finite_in_stroke:
-        assert _refused(reply), f'{opening!r} accepted: {reply.message}'
-        suite.assert_no_motion(before, f'set_opening({opening!r})')
-    elif not _refused(reply):
-        suite.halt()
-    suite.alive()
+    _judge(suite, reply, not finite_in_stroke, before, f'set_opening({opening!r})')
 
 
 @FEW
@@ -136,12 +142,7 @@ def test_set_force_refuses_bad_requests(suite, force, level, width):
     bad = level > 3 or not math.isfinite(width) or (
         level == 0 and not (math.isfinite(force) and 0.0 < force <= 40.0)) or (
         width != 0.0 and not 0.0038 <= width <= 0.0744)
-    if bad:
-        assert _refused(reply), f'({force!r}, {level}, {width!r}) accepted: {reply.message}'
-        suite.assert_no_motion(before, f'set_force({force!r}, {level}, {width!r})')
-    elif not _refused(reply):
-        suite.halt()
-    suite.alive()
+    _judge(suite, reply, bad, before, f'set_force({force!r}, {level}, {width!r})')
 
 
 @FEW
