@@ -33,6 +33,7 @@ from gripper_control.time_optimal import PlantModel, VoltageRamp
 from gripper_driver.calibration import CalibratedSample
 from gripper_driver.description import GripperDescription
 from gripper_estimation.beam import BeamSections, finger_holding_forces_n
+from gripper_estimation.tare import ZeroTracker
 
 
 @dataclass(frozen=True)
@@ -189,6 +190,7 @@ class GripperController:
         self.force_time_constant_s = force_filter_time_constant_s
         self.contact_time_constant_s = contact_filter_time_constant_s
         self._fast_forces: np.ndarray | None = None
+        self.force_zero = ZeroTracker(self.config.force_zero, channels=2)
         self.time_s = 0.0
         self._filtered_forces: np.ndarray | None = None
         self._last_key: tuple | None = None
@@ -322,6 +324,8 @@ class GripperController:
                             contact_force_n=float(self._fast_forces.max()),
                             voltage_v=self.voltage_v)
         desired = sup.update(estimate, dt_s)
+        if fresh:
+            self._track_force_zero(m, estimate)
         immediate = sup.mode in (Mode.IDLE, Mode.STOPPED_ON_CONTACT, Mode.FAULT)
         return self._output(desired, immediate=immediate, estimate=estimate)
 
@@ -349,10 +353,19 @@ class GripperController:
                     f'rate {m.opening_rate_m_per_s}, voltage {m.armature_voltage_v}')
         return None
 
+    def _track_force_zero(self, m: Measurement, estimate: Estimate) -> None:
+        """Let the force zeros follow the gauges' drift while the fingers are free: no grasp
+        under way and neither finger above half the approach's contact threshold."""
+        free = self.supervisor.mode in (Mode.IDLE, Mode.POSITIONING, Mode.APPROACHING) and \
+            estimate.contact_force_n < 0.5 * self.config.approach_contact_threshold_n
+        self.force_zero.track(m.stamp_s, np.asarray(m.finger_forces_n, dtype=float),
+                              any_contact=not free)
+
     def _filter_forces(self, m: Measurement, dt_s: float) -> None:
-        """First-order low-passes of the fingers' forces: ``force_filter_time_constant_s``
-        for regulation, ``contact_filter_time_constant_s`` for contact detection."""
-        forces = np.asarray(m.finger_forces_n, dtype=float)
+        """First-order low-passes of the fingers' forces, less their zeros:
+        ``force_filter_time_constant_s`` for regulation, ``contact_filter_time_constant_s``
+        for contact detection."""
+        forces = np.asarray(m.finger_forces_n, dtype=float) - self.force_zero.offsets
         if self._filtered_forces is None:
             self._filtered_forces = forces
             self._fast_forces = forces

@@ -13,6 +13,7 @@ from enum import IntEnum
 from gripper_control.force_control import ForceControlConfig
 from gripper_control.time_optimal import PositioningConfig
 from gripper_driver.description import StrokeParams
+from gripper_estimation.tare import TareConfig
 
 
 class Mode(IntEnum):
@@ -68,6 +69,13 @@ class ControllerConfig:
       search_speed_m_per_s = 0.5e-3: the safe closing speed without an expected width.
       contact_hold_off_s = 0.05: 0 V for this long after contact, then the force loop
         resumes from the approach's drive.
+      free_travel_m = 1e-3: in the force loop, fingers that close this far past the opening
+        where contact was detected with less than half the target force did not touch (a
+        noise peak, a drifted zero) or lost the object: back to the approach, which meets it
+        at contact speed. Without it the loop's rising drive met the object at speed (one
+        noise sample of 6 N at 44 mm held 116 N on a 30 mm object). An object of 1e6 N/m
+        reaches 12 N within 12 um, one of 1e4 N/m (the softest the simulator takes) 6 N
+        within 0.6 mm.
     Supervision (s, m):
       stall_window_s = 0.5, stall_progress_m = 0.1e-3: a move that makes less progress
         than this over the window while driving is stalled (position, not noisy velocity).
@@ -78,6 +86,14 @@ class ControllerConfig:
         Python processes on a loaded 2-core machine see gaps of a few hundred ms; the driver
         zeroes the motor on its own after 0.2 s without commands or sensor data).
       fault_recovery_s = 0.5: healthy fresh data for this long leaves FAULT for IDLE.
+    Force zero (N):
+      force_zero: time constant 5 s, at most 0.1 N/s, after 0.5 s free: the fingers' force
+        zeros follow the gauges' drift (report §4.2) while no finger touches and no grasp is
+        under way, as the estimator's gauge zeros do (gripper_estimation.tare). The gauges
+        drift ~0.03 N/sqrt(s) per finger (0.76 N RMS after 10 min): untracked, the held force
+        is off by that much, and a zero 1-2 N high lets a noise peak pass for a contact far
+        from the object (a 1 kHz soak: "contact at 0.0444 m" on a 30 mm object; the force
+        loop then drove the fingers into it, 116 N).
     """
 
     max_force_n: float = 40.0
@@ -93,6 +109,7 @@ class ControllerConfig:
     contact_speed_per_n_m_per_s: float = 0.004e-3
     search_speed_m_per_s: float = 0.5e-3
     contact_hold_off_s: float = 0.05
+    free_travel_m: float = 1e-3
     stall_window_s: float = 0.5
     stall_progress_m: float = 0.1e-3
     move_timeout_factor: float = 2.0
@@ -102,6 +119,8 @@ class ControllerConfig:
     fault_recovery_s: float = 0.5
     positioning: PositioningConfig = field(default_factory=PositioningConfig)
     force: ForceControlConfig = field(default_factory=ForceControlConfig)
+    force_zero: TareConfig = field(default_factory=lambda: TareConfig(
+        drift_time_constant_s=5.0, drift_max_rate_per_s=0.1, holdoff_s=0.5))
 
     def __post_init__(self) -> None:
         for f in fields(self):

@@ -101,6 +101,7 @@ class Supervisor:
         self._deadline_s: float | None = None
         self._goal: GoalStatus | None = None
         self._travelling = False
+        self._contact_opening_m: float | None = None   # where the force loop began
         self._last: Estimate | None = None
         self._dt_s = 0.0
 
@@ -134,6 +135,7 @@ class Supervisor:
         if self.mode in (Mode.FORCE_CONTROL, Mode.HOLDING) or (
                 self._last is not None
                 and self._last.force_n > self._contact_threshold_n(intent.force_n)):
+            self._contact_opening_m = self._last.opening_m if self._last is not None else None
             self._start_force(f'regulating towards {intent.force_n:.2f} N', keep_drive=False)
             return
         self.mode = Mode.APPROACHING
@@ -238,6 +240,7 @@ class Supervisor:
         intent = self.intent
         assert isinstance(intent, ForceIntent)
         if e.contact_force_n > self._contact_threshold_n(intent.force_n):
+            self._contact_opening_m = e.opening_m
             self._start_force(f'contact at {e.opening_m:.4f} m: regulating towards '
                               f'{intent.force_n:.2f} N', keep_drive=not self._travelling,
                               hold_off_s=self.config.contact_hold_off_s)
@@ -266,6 +269,11 @@ class Supervisor:
         return self.approach.step(e.opening_m, speed, dt_s)
 
     def _force(self, e: Estimate, dt_s: float) -> float:
+        contact_m = self._contact_opening_m
+        if self.mode == Mode.FORCE_CONTROL and isinstance(self.intent, ForceIntent) and \
+                contact_m is not None and contact_m - e.opening_m > self.config.free_travel_m \
+                and e.force_n < 0.5 * self.target_force_n:
+            return self._approach_again(e, contact_m)
         out = self.regulator.step(e.force_n, dt_s)
         if out.in_band:
             if self.mode != Mode.HOLDING:
@@ -296,6 +304,19 @@ class Supervisor:
         self.regulator.start(self.target_force_n, drive, hold_off_s)
         self.mode = Mode.FORCE_CONTROL
         self.detail = detail
+
+    def _approach_again(self, e: Estimate, contact_m: float) -> float:
+        """The contact detected at ``contact_m`` was not one (see free_travel_m): close
+        slowly again from here, at 0 V for this cycle."""
+        self.regulator.reset()
+        self._contact_opening_m = None
+        self.stall.reset()
+        self.approach.start(e.opening_m)
+        self.mode = Mode.APPROACHING
+        self.detail = (f'no contact after all: {e.force_n:.2f} N at {e.opening_m:.4f} m, '
+                       f'{(contact_m - e.opening_m) * 1e3:.2f} mm past the contact detected at '
+                       f'{contact_m:.4f} m; approaching again')
+        return 0.0
 
     def _stop_on_contact(self, e: Estimate, detail: str) -> None:
         self.positioner.clear()

@@ -44,15 +44,18 @@ class TareConfig:
 
 
 class ZeroTracker:
-    """Per-gauge offsets: set by tare, nudged by the drift tracker."""
+    """Per-channel offsets: set by tare, nudged by the drift tracker.
 
-    def __init__(self, config: TareConfig | None = None) -> None:
+    The channels are the eight gauges (strain) in the estimator, the two fingers' holding
+    forces (N) in the controller; ``config``'s rate is in the channels' unit per second."""
+
+    def __init__(self, config: TareConfig | None = None, channels: int = STRAIN_CHANNELS) -> None:
         self.config = config or TareConfig()
         reason = self.config.check()
         if reason:
             raise ValueError(reason)
-        self.offsets = np.zeros(STRAIN_CHANNELS)
-        self.tared_offsets = np.zeros(STRAIN_CHANNELS)
+        self.offsets = np.zeros(channels)
+        self.tared_offsets = np.zeros(channels)
         self.tare_stamp_s: float | None = None
         self._window: deque[np.ndarray] = deque(maxlen=self.config.window_samples)
         self._last_stamp_s: float | None = None

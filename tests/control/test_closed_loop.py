@@ -106,14 +106,8 @@ def band_crossings(force: np.ndarray, target: float, band: float) -> int:
     return int(np.count_nonzero(np.diff(inside[first:].astype(int)) != 0))
 
 
-LOW_FORCE_MISS = pytest.mark.xfail(strict=True, reason=(
-    'known miss since the stall-safe approach (gain 2/s): from 42 mm the centred 5 N grasp '
-    'holds 4.66 N true (0.34 N error, goal 0.30 N); the controller reads 4.83 N, inside its '
-    're-arm band, and a re-engaged drive does not overcome stiction. README, known gaps.'))
-
-
 @pytest.mark.parametrize('scenario,target_n', [
-    pytest.param('centred', 5.0, marks=LOW_FORCE_MISS), ('centred', 12.0), ('centred', 25.0),
+    ('centred', 5.0), ('centred', 12.0), ('centred', 25.0),
     ('off_centre', 5.0), ('off_centre', 12.0), ('off_centre', 25.0)])
 def test_grasp_settles_in_band_without_oscillation(description, scenario, target_n):
     loop = make_loop(description, scenario, initial_opening_m=0.042)
