@@ -2,7 +2,10 @@
 
 Registered through the ``gripper_driver.backends`` entry point, so the driver never imports
 the simulator. Each ``poll(now)`` advances the simulator to ``now`` with the voltage last
-applied held (zero-order hold, as a D/A converter holds it) and takes one sample.
+applied held (zero-order hold, as a D/A converter holds it) and takes one sample. Like
+``virtual_device`` (and a real board), the simulated board zeroes the motor ``sim.watchdog_s``
+after the last voltage the driver applied: a driver process stalled for longer (a loaded
+machine) does not keep the motor powered for the whole stall.
 """
 from __future__ import annotations
 
@@ -27,6 +30,9 @@ class SimBackend(Backend):
         ParameterSpec('sim.ideal', False, 'ideal plant: no friction, no backlash'),
         ParameterSpec('sim.initial_opening_m', -1.0, 'opening at start, m (negative: the '
                       'scenario\'s)', -1.0, 0.2),
+        ParameterSpec('sim.watchdog_s', 0.25, 'the simulated board zeroes the motor this long '
+                      'after the last voltage applied, s (as virtual_device --watchdog-s; 0: '
+                      'off)', 0.0, 10.0),
     ]
 
     def __init__(self, description, rate_hz, parameters) -> None:
@@ -34,6 +40,7 @@ class SimBackend(Backend):
         self.simulator: Simulator | None = None
         self._voltage_v = 0.0
         self._last_poll_s: float | None = None
+        self._powered_until_s: float | None = None   # the board watchdog's deadline
 
     def open(self) -> None:
         name = self.parameters['sim.scenario']
@@ -58,12 +65,20 @@ class SimBackend(Backend):
             return []
         if self._last_poll_s is not None:
             elapsed = min(max(0.0, now_s - self._last_poll_s), MAX_CATCH_UP_S)
-            simulator.advance(self._voltage_v, elapsed)
+            powered = elapsed if self._powered_until_s is None else \
+                min(elapsed, max(0.0, self._powered_until_s - self._last_poll_s))
+            simulator.advance(self._voltage_v, powered)
+            if powered < elapsed:
+                self._voltage_v = 0.0
+                simulator.advance(0.0, elapsed - powered)
         self._last_poll_s = now_s
         return [simulator.sample(now_s)]
 
     def apply_voltage(self, voltage_v: float) -> None:
         self._voltage_v = voltage_v
+        watchdog_s = self.parameters['sim.watchdog_s']
+        if watchdog_s > 0.0 and self._last_poll_s is not None:
+            self._powered_until_s = self._last_poll_s + watchdog_s
 
     def link_state(self) -> LinkState:
         return LinkState(connected=self.simulator is not None,
