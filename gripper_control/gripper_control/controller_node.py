@@ -322,7 +322,9 @@ class ControllerNode(Node):
                   'estimator_age_s': 'never' if estimator_age is None else round(estimator_age, 3),
                   'stamps_out_of_order': f'{self._stamps_out_of_order} samples with out-of-order '
                                          'stamps dropped',
-                  'stamps_stale': f'{self._stamps_stale} samples with stamps off the clock'}
+                  'stamps_stale': f'{self._stamps_stale} samples with stamps off the clock',
+                  'force_zero_n': ', '.join(f'finger {i + 1} {offset:+.3f}' for i, offset in
+                                            enumerate(self.core.force_zero.offsets))}
         publish_status(self, self.diagnostics_pub, status, values)
 
 
