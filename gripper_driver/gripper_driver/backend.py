@@ -80,8 +80,9 @@ class Backend(abc.ABC):
         """The samples that arrived since the last call, oldest first (never blocks)."""
 
     @abc.abstractmethod
-    def apply_voltage(self, voltage_v: float) -> None:
-        """Send the armature voltage (already checked and limited by the driver)."""
+    def apply_voltage(self, voltage_v: float, lease_s: float | None = None) -> None:
+        """Send the armature voltage (already checked and limited by the driver), to be
+        applied at most ``lease_s`` (None: until the next call or the board's watchdog)."""
 
     @abc.abstractmethod
     def link_state(self) -> LinkState:

@@ -71,6 +71,9 @@ NODE_PARAMETERS = [
                   'ground truth), Hz', 1.0, 2000.0),
 ]
 CONTACT_MAX_AGE_S = 0.5
+# A command stamped more than this before its arrival (or after it) is timed from its arrival:
+# its stamp is from another clock.
+STAMP_PLAUSIBLE_AGE_S = 1.0
 
 
 class DriverNode(LifecycleNode):
@@ -194,10 +197,21 @@ class DriverNode(LifecycleNode):
 
     # inputs -----------------------------------------------------------------------------
     def _on_command(self, message: ArmatureCommand) -> None:
-        reason = self.guard.command(message.voltage, time.monotonic())
+        reason = self.guard.command(message.voltage, self._command_time_s(message))
         if reason:
             self._commands_refused += 1
             self.get_logger().warn(reason, throttle_duration_sec=1.0)
+
+    def _command_time_s(self, message: ArmatureCommand) -> float:
+        """When the command was issued, on this process's monotonic clock: its stamp when the
+        stamp is plausible (a command that waited in a queue is that much older), else its
+        arrival (an unstamped command from a terminal)."""
+        now_s = time.monotonic()
+        stamp = message.header.stamp
+        age_s = time.time() - (stamp.sec + stamp.nanosec * 1e-9)
+        if stamp.sec == 0 or not 0.0 <= age_s <= STAMP_PLAUSIBLE_AGE_S:
+            return now_s
+        return now_s - age_s
 
     def _on_contact(self, message: ContactEstimate) -> None:
         if message.valid and math.isfinite(message.holding_force):
@@ -220,7 +234,7 @@ class DriverNode(LifecycleNode):
             self._last_sample = samples[-1]
         opening_m = self._last_sample.opening_m if self._last_sample else None
         voltage_v = self.guard.update(now_s, None if fault else opening_m, fault)
-        backend.apply_voltage(voltage_v)
+        backend.apply_voltage(voltage_v, self.guard.lease_s(now_s))
         for sample in samples:
             self._publish_sample(sample, fault)
         if not samples and fault and self._last_sample is not None:

@@ -9,7 +9,10 @@ The CRC covers type, length and payload. Frame types:
 - SAMPLE (0x01, device -> host), 51 bytes: sequence u32, device time u64 (us),
   potentiometer counts u16, eight strain A/D codes i32 (gauges 1-8), applied armature
   voltage f32 (V), status flags u8 (bit 0: the device saw a command timeout).
-- COMMAND (0x02, host -> device), 8 bytes: sequence u32, armature voltage f32 (V).
+- COMMAND (0x02, host -> device), 10 bytes: sequence u32, armature voltage f32 (V), lease
+  u16 (ms): the device applies the voltage at most this long after it received the frame
+  (and never longer than its own watchdog), so a stalled host cannot keep the motor powered
+  past the host's command timeout. 65535: no lease, the watchdog alone.
 
 :class:`FrameParser` takes bytes in any chunking, resynchronises after garbage, and counts
 what it dropped (garbage bytes, bad checksums, unknown types, wrong lengths).
@@ -27,11 +30,12 @@ from gripper_driver.calibration import STRAIN_CHANNELS, RawSample
 SYNC = b'\xa5\x5a'
 SAMPLE, COMMAND = 0x01, 0x02
 _SAMPLE = struct.Struct('<IQH8ifB')
-_COMMAND = struct.Struct('<If')
+_COMMAND = struct.Struct('<IfH')
 _HEADER = struct.Struct('<BB')
 _CRC = struct.Struct('<H')
 FIXED_LENGTHS = {SAMPLE: _SAMPLE.size, COMMAND: _COMMAND.size}
 MAX_PAYLOAD = 255
+NO_LEASE_MS = 0xFFFF
 
 
 def crc16_ccitt(data: bytes, crc: int = 0xFFFF) -> int:
@@ -74,6 +78,7 @@ class Command:
 
     sequence: int
     voltage_v: float
+    lease_s: float = NO_LEASE_MS / 1000.0
 
 
 def encode_sample(sample: RawSample, device_time_us: int, command_timeout: bool = False) -> bytes:
@@ -86,8 +91,11 @@ def encode_sample(sample: RawSample, device_time_us: int, command_timeout: bool 
     return encode_frame(SAMPLE, payload)
 
 
-def encode_command(sequence: int, voltage_v: float) -> bytes:
-    return encode_frame(COMMAND, _COMMAND.pack(sequence & 0xFFFFFFFF, voltage_v))
+def encode_command(sequence: int, voltage_v: float, lease_s: float | None = None) -> bytes:
+    """A COMMAND frame; ``lease_s`` (None: no lease) is rounded up to whole milliseconds."""
+    lease_ms = NO_LEASE_MS if lease_s is None else \
+        min(max(math.ceil(lease_s * 1000.0), 0), NO_LEASE_MS)
+    return encode_frame(COMMAND, _COMMAND.pack(sequence & 0xFFFFFFFF, voltage_v, lease_ms))
 
 
 @dataclass
@@ -164,6 +172,6 @@ class FrameParser:
                 return None
             return DeviceSample(sequence, time_us, counts, codes, voltage, bool(flags & 1))
         if frame_type == COMMAND:
-            sequence, voltage = _COMMAND.unpack(payload)
-            return Command(sequence, voltage)
+            sequence, voltage, lease_ms = _COMMAND.unpack(payload)
+            return Command(sequence, voltage, lease_ms / 1000.0)
         raise AssertionError(f'no decoder for frame type {frame_type}')

@@ -78,6 +78,14 @@ class CommandGuard:
         self.timed_out = False
         return None
 
+    def lease_s(self, now_s: float) -> float:
+        """How much longer the latest command may be applied: what is left of
+        ``command_timeout_s`` (0 without a command). Sent with the voltage, so that the board
+        stops on time even if this process stalls."""
+        if self._last_command_s is None:
+            return 0.0
+        return max(0.0, self.config.command_timeout_s - (now_s - self._last_command_s))
+
     def zero(self) -> None:
         """Forget the command and apply zero now (fault, deactivation, shutdown)."""
         self._target_v = 0.0

@@ -1,7 +1,8 @@
 """Backend ``serial``: the gripper's controller board (or ``virtual_device``) over a serial port.
 
-A reader thread decodes SAMPLE frames (gripper_driver.protocol) into a queue; ``apply_voltage``
-writes a COMMAND frame. When the port fails (unplugged, pty closed) the thread closes it and
+A reader thread decodes SAMPLE frames (gripper_driver.protocol) into a queue, stamped with the
+device's clock mapped to the host's (gripper_driver.device_clock); ``apply_voltage`` writes a
+COMMAND frame with its lease. When the port fails (unplugged, pty closed) the thread closes it and
 reopens it every ``serial.reconnect_s`` until it is back; the link state says which.
 """
 from __future__ import annotations
@@ -15,6 +16,7 @@ import serial
 from gripper_driver.backend import Backend, BackendError, LinkState
 from gripper_driver.calibration import RawSample
 from gripper_driver.description import ParameterSpec
+from gripper_driver.device_clock import DeviceClock
 from gripper_driver.protocol import DeviceSample, FrameParser, encode_command
 
 
@@ -39,6 +41,7 @@ class SerialBackend(Backend):
         self._write_lock = threading.Lock()
         self._samples: deque[RawSample] = deque(maxlen=1000)
         self._parser = FrameParser()
+        self._clock = DeviceClock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._detail = 'not opened'
@@ -64,6 +67,7 @@ class SerialBackend(Backend):
         port.reset_input_buffer()
         with self._lock:
             self._port = port
+            self._clock.reset()
             self._parser = FrameParser(counters=self._parser.counters)
             self._detail = f'connected to {self._port_name}'
 
@@ -101,11 +105,12 @@ class SerialBackend(Backend):
                 continue
             if not data:
                 continue
-            stamp_s = time.time()
+            received_s = time.time()
             frames = self._parser.feed(data)
             with self._lock:
                 for frame in frames:
                     if isinstance(frame, DeviceSample):
+                        stamp_s = self._clock.host_time_s(frame.device_time_us, received_s)
                         self._samples.append(frame.to_raw(stamp_s))
 
     def close(self) -> None:
@@ -122,7 +127,7 @@ class SerialBackend(Backend):
             self._samples.clear()
         return samples
 
-    def apply_voltage(self, voltage_v: float) -> None:
+    def apply_voltage(self, voltage_v: float, lease_s: float | None = None) -> None:
         """Send a COMMAND frame; a full output buffer drops it (counted), a failed port is
         left to the reader thread to close and reopen."""
         with self._write_lock:
@@ -131,7 +136,7 @@ class SerialBackend(Backend):
                 return
             self._sequence += 1
             try:
-                port.write(encode_command(self._sequence, voltage_v))
+                port.write(encode_command(self._sequence, voltage_v, lease_s))
             except serial.SerialTimeoutException:
                 self._dropped_commands += 1
             except (OSError, serial.SerialException) as error:

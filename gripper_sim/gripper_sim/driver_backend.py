@@ -4,8 +4,9 @@ Registered through the ``gripper_driver.backends`` entry point, so the driver ne
 the simulator. Each ``poll(now)`` advances the simulator to ``now`` with the voltage last
 applied held (zero-order hold, as a D/A converter holds it) and takes one sample. Like
 ``virtual_device`` (and a real board), the simulated board zeroes the motor ``sim.watchdog_s``
-after the last voltage the driver applied: a driver process stalled for longer (a loaded
-machine) does not keep the motor powered for the whole stall.
+after the last voltage the driver applied, or when the voltage's lease (what was left of the
+driver's command timeout) runs out: a driver process stalled for longer (a loaded machine)
+does not keep the motor powered for the whole stall.
 """
 from __future__ import annotations
 
@@ -74,11 +75,14 @@ class SimBackend(Backend):
         self._last_poll_s = now_s
         return [simulator.sample(now_s)]
 
-    def apply_voltage(self, voltage_v: float) -> None:
+    def apply_voltage(self, voltage_v: float, lease_s: float | None = None) -> None:
+        """Hold ``voltage_v`` until the lease or the board's watchdog runs out."""
         self._voltage_v = voltage_v
         watchdog_s = self.parameters['sim.watchdog_s']
-        if watchdog_s > 0.0 and self._last_poll_s is not None:
-            self._powered_until_s = self._last_poll_s + watchdog_s
+        limits = [limit for limit in (lease_s, watchdog_s if watchdog_s > 0.0 else None)
+                  if limit is not None]
+        if limits and self._last_poll_s is not None:
+            self._powered_until_s = self._last_poll_s + min(limits)
 
     def link_state(self) -> LinkState:
         return LinkState(connected=self.simulator is not None,

@@ -93,6 +93,7 @@ class VirtualDevice:
         self.commands = 0
         self.refused_commands = 0
         self._last_command_s = time.monotonic()
+        self._powered_until_s = self._last_command_s   # watchdog or lease, the earlier
         self.stop = threading.Event()
         self.lock = threading.Lock()
 
@@ -113,8 +114,7 @@ class VirtualDevice:
                 continue
             with self.lock:
                 self._restore_link_if_due(now_s)
-                timed_out = self.watchdog_s > 0.0 and now_s - self._last_command_s > \
-                    self.watchdog_s
+                timed_out = now_s > self._powered_until_s
                 if timed_out:
                     self.voltage_v = 0.0
                 self.simulator.advance(self.voltage_v, now_s - last_s)
@@ -138,6 +138,9 @@ class VirtualDevice:
                 self.voltage_v = frame.voltage_v
                 self.commands += 1
                 self._last_command_s = time.monotonic()
+                hold_s = frame.lease_s if self.watchdog_s <= 0.0 else \
+                    min(frame.lease_s, self.watchdog_s)
+                self._powered_until_s = self._last_command_s + hold_s
 
     def _restore_link_if_due(self, now_s: float) -> None:
         if self.pty.master_fd is None and now_s >= self.link.cut_until_s:

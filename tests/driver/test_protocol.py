@@ -43,6 +43,13 @@ def test_command_round_trip_in_single_bytes():
     assert out == [Command(3, 23.5)]
 
 
+@pytest.mark.parametrize('lease_s,decoded_s', [(None, 65.535), (0.15, 0.15), (0.0001, 0.001),
+                                               (0.0, 0.0), (-1.0, 0.0), (1e9, 65.535)])
+def test_command_lease_round_trips_in_whole_milliseconds(lease_s, decoded_s):
+    (command,) = FrameParser().feed(encode_command(4, -3.0, lease_s))
+    assert command.lease_s == pytest.approx(decoded_s)
+
+
 def test_garbage_between_frames_is_skipped_and_counted():
     parser = FrameParser()
     data = b'\x00\xa5\xff' + encode_command(1, 1.0) + b'junk' + encode_command(2, 2.0)

@@ -51,6 +51,14 @@ def test_watchdog_zeroes_at_once_after_the_timeout():
     assert g.counters.timeouts == 1 and g.timed_out
 
 
+def test_the_lease_is_what_is_left_of_the_timeout():
+    g = guard(command_timeout_s=0.2)
+    assert g.lease_s(5.0) == 0.0            # no command yet
+    g.command(10.0, 1.0)
+    assert g.lease_s(1.05) == pytest.approx(0.15)
+    assert g.lease_s(1.5) == 0.0
+
+
 def test_no_command_yet_means_zero():
     assert guard().update(1.0, 0.04, False) == 0.0
 

@@ -49,3 +49,18 @@ def test_a_driver_that_keeps_applying_keeps_the_motor_powered():
         backend.apply_voltage(-24.0)
         sample = backend.poll(100.0 + 0.01 * k)[-1]
     assert sample.armature_voltage_v == pytest.approx(-24.0)
+
+
+def test_the_lease_stops_the_motor_before_the_watchdog():
+    """The driver leases each voltage for what is left of its command timeout."""
+    leased = _backend(0.25)
+    leased.poll(100.0)
+    leased.apply_voltage(-24.0, lease_s=0.05)
+    sample = leased.poll(100.3)[-1]
+    watchdog_only = _backend(0.25)
+    watchdog_only.poll(100.0)
+    watchdog_only.apply_voltage(-24.0)
+    watchdog_only.poll(100.3)
+    assert sample.armature_voltage_v == 0.0
+    assert START_M - leased.simulator.truth.opening_m < \
+        START_M - watchdog_only.simulator.truth.opening_m
