@@ -72,8 +72,8 @@ class ControllerConfig:
       free_travel_m = 1e-3: in the force loop, fingers that close this far past the opening
         where contact was detected with less than half the target force did not touch (a
         noise peak, a drifted zero) or lost the object: back to the approach, which meets it
-        at contact speed. Without it the loop's rising drive met the object at speed (one
-        noise sample of 6 N at 44 mm held 116 N on a 30 mm object). An object of 1e6 N/m
+        at contact speed. Without it the loop's rising drive met the object at speed (a
+        2 ms force peak of 6 N at 44 mm held 115 N on a 30 mm object). An object of 1e6 N/m
         reaches 12 N within 12 um, one of 1e4 N/m (the softest the simulator takes) 6 N
         within 0.6 mm.
     Supervision (s, m):
