@@ -26,6 +26,7 @@ ERROR = 2
 FAR_M = 0.062           # a move away from the object: 28 mm, about 3 s
 COMMAND_TIMEOUT_S = 0.2
 LOOP_SLACK_S = 0.25     # DDS, the device 2 ms sample period and a loaded 2-core machine
+MEDIUM_N = 12.0         # SetForce MEDIUM
 
 
 def _fault_sample(rig: Rig, words: str | tuple[str, ...],
@@ -306,17 +307,21 @@ def test_controller_killed_mid_move(ros, suite):
 
 def test_estimator_killed_during_hold(suite):
     """SIGKILL of the estimator while holding: the controller keeps the grasp (it regulates on
-    eq. 4.45 from the sensors itself): HOLDING, true opening unchanged; its /diagnostics
-    status turns WARN and names the missing estimator."""
+    eq. 4.45 from the sensors itself): still grasping (HOLDING, or FORCE_CONTROL when it
+    corrects the held force within its band), the true force at the target and the true
+    opening unchanged; its /diagnostics status turns WARN and names the missing estimator."""
     suite.gripper.grasp(suite.device)
-    held = suite.device.status()['opening_m']
+    time.sleep(1.0)   # the gauges' release after contact may make the force loop correct once
+    held_m = suite.device.status()['opening_m']
     suite.processes['estimator'].kill()
     values = suite.diagnostics.fresh(
         CONTROLLER, lambda v: 'estimator' in v['_message'], 4.0,
         'the controller diagnostics naming the estimator')
-    assert values['_level'] == 1 and values['mode'] == 'HOLDING', values
-    assert suite.gripper.mode() == GripperState.HOLDING
-    assert abs(suite.device.status()['opening_m'] - held) < 3e-6
+    assert values['_level'] == 1 and values['mode'] in ('HOLDING', 'FORCE_CONTROL'), values
+    assert suite.gripper.mode() in (GripperState.HOLDING, GripperState.FORCE_CONTROL)
+    status = suite.device.status()
+    assert abs(status['opening_m'] - held_m) < 2e-5
+    assert status['finger_force_n'] == pytest.approx(MEDIUM_N, abs=0.1 * MEDIUM_N)
     suite.restart('estimator')
     suite.diagnostics.fresh(CONTROLLER, lambda v: v['_level'] == 0, 5.0,
                             'the controller diagnostics OK with the estimator back')
