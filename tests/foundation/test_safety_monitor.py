@@ -85,6 +85,16 @@ def test_voltage_after_the_command_timeout(monitor):
     assert 'after the last command' in _broken(monitor)
 
 
+def test_commands_this_monitor_missed_are_vouched_for_by_the_states(monitor):
+    """A state stamp counts as a command (the controller publishes both in one step)."""
+    monitor._on_command('', _command(T0_S, 5.0))
+    monitor._on_state('', _state(T0_S + 0.2, GripperState.POSITIONING))
+    monitor._on_sensors('', _sample(T0_S + 0.45, 5.0))     # 0.25 s after that state
+    monitor.check()
+    monitor._on_sensors('', _sample(T0_S + 0.55, 5.0))     # 0.35 s after it
+    assert '0.350 s after the last command' in _broken(monitor)
+
+
 def test_voltage_during_a_driver_fault(monitor):
     monitor._on_sensors('', _sample(T0_S, 0.0, fault=True))
     monitor.slack_s = 0.0      # judged on arrival: no wait for the loop period

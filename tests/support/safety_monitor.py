@@ -180,7 +180,12 @@ class SafetyMonitor:
         the test so that the order in which the topics reached this process does not matter."""
         limit = self.command_timeout_s + self.slack_s
         for prefix, state in self._namespaces.items():
-            commands = sorted(state['command_stamps'])
+            # The controller publishes a command in every step, and a state in the same step:
+            # a state stamp is a command time too. Commands are reliable at depth 1, so a
+            # monitor that falls behind (1 kHz, two suites, 2 cores) misses some of them;
+            # without the states such a gap would read as a motor left powered.
+            commands = sorted(state['command_stamps'] +
+                              [stamp for stamp, _ in state['controller_modes']])
             for stamp, voltage in state['powered_samples']:
                 index = bisect.bisect_right(commands, stamp)
                 # Samples older than the first command this monitor saw are not judged: a new
