@@ -11,9 +11,9 @@ MSG_SOURCES := $(wildcard gripper_msgs_py/msg/*.msg gripper_msgs_py/srv/*.srv \
 PACKAGE_SOURCES := $(shell find $(PY_PACKAGES) config -type f \( -name "*.py" -o -name "*.cfg" \
 	-o -name "*.xml" -o -name "*.yaml" -o -name "*.npz" -o -path "*/shims/*" \) -not -path "*/build/*")
 TEST_TIMEOUT_S ?= 300
-# A failed test is re-run up to twice (real processes on a loaded 2-core machine), except a
-# broken safety invariant: that fails the run the first time.
-RERUNS := --reruns 2 --reruns-delay 2 --rerun-except "safety invariants broken" -rfER
+# No reruns: a test that needs one is a defect. -rfE names the failures and errors at the end;
+# --durations shows where the run's time went.
+REPORT := -rfE --durations=15
 
 # The project's own commands need no `source` step.
 export AMENT_PREFIX_PATH := $(abspath $(VENV))
@@ -45,11 +45,11 @@ lint: setup
 	$(VENV)/bin/ruff check .
 
 test: setup lint
-	$(VPY) -m pytest tests -q --timeout=$(TEST_TIMEOUT_S) $(RERUNS)
+	$(VPY) -m pytest tests -q --timeout=$(TEST_TIMEOUT_S) $(REPORT)
 
 # Only the fault injection, the outside tester and the property-based bad input (about 8 min).
 reliability: setup
-	$(VPY) -m pytest tests/reliability -q --timeout=$(TEST_TIMEOUT_S) $(RERUNS)
+	$(VPY) -m pytest tests/reliability -q --timeout=$(TEST_TIMEOUT_S) $(REPORT)
 
 unit: setup
 	$(VPY) -m pytest tests -q --timeout=$(TEST_TIMEOUT_S) -m "not system"

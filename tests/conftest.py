@@ -1,4 +1,4 @@
-"""Session-wide test setup: an isolated DDS domain, the ROS client, and process fixtures.
+"""Session-wide test setup: an isolated DDS domain, a ROS client per module, process fixtures.
 
 Every test session claims its own ROS_DOMAIN_ID and keeps discovery on localhost. Processes
 started through the ``launch`` fixture are stopped after the test (SIGINT, then SIGKILL) and
@@ -39,11 +39,16 @@ def pytest_runtest_makereport(item: pytest.Item, call):
     if report.failed:
         for process in getattr(item, 'gripper_processes', []):
             report.sections.append((f'log of {process.name} ({process.argv[0]})', process.log()))
+        from support.ros_client import RosClient
+        for client in RosClient.live:
+            report.sections.append(('test-side ROS state', client.describe()))
 
 
-@pytest.fixture(scope='session')
+@pytest.fixture(scope='module')
 def ros():
-    """The tests' rclpy node, spun in a background thread for the whole session."""
+    """The tests' rclpy node (its own context), spun in a background thread. One per test
+    module: a client that broke (support/ros_client.py says how it knows) cannot fail the
+    modules after it."""
     from support.ros_client import RosClient
     client = RosClient()
     yield client
@@ -52,7 +57,7 @@ def ros():
 
 @pytest.fixture(autouse=True)
 def _drop_test_subscriptions(request: pytest.FixtureRequest):
-    """Subscriptions and publishers a test adds to the session's client node are removed after
+    """Subscriptions and publishers a test adds to the module's client node are removed after
     it (module-scoped fixtures are set up before, so theirs stay), so the client does not keep
     serving 500 Hz topics of earlier tests."""
     if 'ros' not in request.fixturenames and \
@@ -63,7 +68,7 @@ def _drop_test_subscriptions(request: pytest.FixtureRequest):
     before = set(ros.node.subscriptions) | set(ros.node.publishers)
     yield
     for subscription in set(ros.node.subscriptions) - before:
-        ros.node.destroy_subscription(subscription)
+        ros.drop(subscription)
     for publisher in set(ros.node.publishers) - before:
         ros.node.destroy_publisher(publisher)
 

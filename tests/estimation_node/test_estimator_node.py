@@ -169,15 +169,6 @@ def start_estimator(launch, ros, namespace: str, *parameters: str):
     return process
 
 
-@pytest.fixture(autouse=True)
-def drop_test_subscriptions(ros):
-    """Destroy the subscriptions a test made, so later tests' traffic is not slowed by them."""
-    before = set(ros.node.subscriptions)
-    yield
-    for subscription in set(ros.node.subscriptions) - before:
-        ros.node.destroy_subscription(subscription)
-
-
 # A shared estimator for the tests that leave no lasting state behind -------------------------
 SHARED_NS = '/est_shared'
 

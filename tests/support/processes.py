@@ -92,10 +92,16 @@ def stop_leftovers() -> list[str]:
     return [process.name for process in alive]
 
 
-def wait_until(predicate, timeout_s: float, what: str, period_s: float = 0.05):
-    """Poll ``predicate`` until it returns a truthy value; fail with ``what`` after the timeout."""
+def wait_until(predicate, timeout_s: float, what: str, period_s: float = 0.05, health=None):
+    """Poll ``predicate`` until it returns a truthy value; fail with ``what`` after the timeout.
+
+    ``health`` (optional) is called before each poll and raises if what the wait relies on is
+    broken (the test client's :meth:`RosClient.check`), so a dead client fails the wait at once
+    instead of at its timeout."""
     deadline = time.monotonic() + timeout_s
     while True:
+        if health is not None:
+            health()
         value = predicate()
         if value:
             return value
