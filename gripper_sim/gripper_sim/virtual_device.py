@@ -104,7 +104,12 @@ class VirtualDevice:
         while not self.stop.is_set():
             timeout = max(0.0, next_sample_s - time.monotonic())
             fds = [self.pty.master_fd] if self.pty.master_fd is not None else []
-            readable, _, _ = select.select(fds, [], [], timeout) if fds else ([], [], [])
+            try:
+                readable, _, _ = select.select(fds, [], [], timeout) if fds else ([], [], [])
+            except (OSError, ValueError):
+                # The control thread cut the link (closed the pty) while this one waited on
+                # it: nothing to read; the link is restored on its schedule below.
+                readable = []
             if not fds:
                 time.sleep(timeout)
             if readable:
