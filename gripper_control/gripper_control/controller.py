@@ -274,9 +274,11 @@ class GripperController:
 
     def step(self, measurement: Measurement | None, dt_s: float) -> StepResult:
         """One control cycle; ``measurement`` is the latest sample (the same one again, or
-        None, when nothing new arrived). Returns the voltage to command and the state."""
+        None, when nothing new arrived), ``dt_s`` the time since the last cycle (it times the
+        data's staleness). The laws, filters and the observer run on the samples' stamps: a
+        burst of samples read late is not a burst of time. Returns the voltage and state."""
         dt_s = max(float(dt_s), 0.0)
-        self._step_dt = dt_s
+        self._step_dt = 0.0     # the laws' time: sample time, set below for a fresh sample
         self.time_s += dt_s
         sup = self.supervisor
         fresh = measurement is not None and self._is_new(measurement)
@@ -308,14 +310,15 @@ class GripperController:
                 sample_dt = m.stamp_s - self._last_measurement.stamp_s
                 if 0.0 < sample_dt <= self.config.stale_timeout_s:
                     self.observer.update(m.opening_m, applied, sample_dt)
+                    self._step_dt = sample_dt
                 else:   # stamps out of order or jumped (clock change): restart the observer
                     self.observer.reset(m.opening_m, m.opening_rate_m_per_s)
-            self._filter_forces(m, dt_s)
+            self._filter_forces(m, self._step_dt)
             self._last_measurement = m
         if self.observer.state is None:   # after a fault: restart from the latest sample
             self.observer.reset(m.opening_m, m.opening_rate_m_per_s)
         if self._filtered_forces is None:
-            self._filter_forces(m, dt_s)
+            self._filter_forces(m, 0.0)
         if self.observer.state is None or self._filtered_forces is None:
             return self._output(0.0, immediate=True)     # no sample yet
         x, v, _ = self.observer.state
@@ -323,7 +326,7 @@ class GripperController:
                             force_n=holding_force_n(self._filtered_forces),
                             contact_force_n=float(self._fast_forces.max()),
                             voltage_v=self.voltage_v)
-        desired = sup.update(estimate, dt_s)
+        desired = sup.update(estimate, self._step_dt)
         if fresh:
             self._track_force_zero(m, estimate)
         immediate = sup.mode in (Mode.IDLE, Mode.STOPPED_ON_CONTACT, Mode.FAULT)

@@ -64,6 +64,13 @@ KNOWN_RANGES = {
                                   'a move (STOPPED_ON_CONTACT), N'),
     'search_speed_m_per_s': (1.0e-5, 0.01, 'closing speed of set_force without an expected '
                              'width, m/s'),
+    'hold_band_n': (0.05, 5.0, 'half-width of the HOLDING band at small targets, N'),
+    'hold_band_fraction': (0.005, 0.2, 'half-width of the HOLDING band as a share of the '
+                           'target force'),
+    'settle_s': (0.0, 5.0, 'zero-voltage wait after each force-loop stop before the held '
+                 'force is judged, s'),
+    'max_regrasps': (0.0, 10.0, 're-grasps a force request may make before it holds and '
+                     'reports'),
 }
 
 

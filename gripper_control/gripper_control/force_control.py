@@ -2,52 +2,71 @@
 
 ROS-free. With the fingers blocked (v = 0) the plant is first order,
 ``F_m(s)/e_a(s) = mu rho K k_i / (L_a s + R_a)`` (eq. 2.15; 18.07 N/V static), and the screw
-is self-locking: the held force stays when the voltage is removed, and it only grows while the
-motor force exceeds the load plus friction. The regulator therefore
+is self-locking: the held force stays when the voltage is removed, it only grows while the
+motor force exceeds the load plus friction, and it only falls when the fingers are opened.
+The regulator works in phases (:class:`Phase`), timed on the samples' own clock:
 
-- commands a motor force ("drive") F_d, voltage ``u = -F_d / G_b`` (negative closes), with a
-  feed-forward start at the drive the approach already had, so the voltage is continuous;
-- raises F_d by integral feedback on the holding-force error, ``dF_d/dt = kappa (F* - F)``,
-  limited to ``max_drive_rate_n_per_s``; the rate falls as the force nears the target, so
-  the contact's mass-spring (reflected mass M ~ 4473 kg) is never kicked;
-- stops at once (0 V) when the force enters the dead band: the screw holds it, and the
-  strain gauges' slow release cannot excite the loop (report §4.3's dead band);
-- re-engages only when the force leaves a wider band (hysteresis), and if the force is too
-  high, opens with a slowly rising drive until it is back inside the band.
+- CLOSING: a closing motor force ("drive") F_d, voltage ``u = -F_d / G_b`` (negative closes),
+  started where the approach left it so the voltage is continuous, raised by integral
+  feedback ``dF_d/dt = kappa (F* - F)`` (capped at ``max_drive_rate_n_per_s``); it stops
+  (0 V) when the force predicted a filter lag ahead enters the dead band;
+- SETTLING: 0 V for ``settle_s`` after every stop: the screw holds the force and the strain
+  gauges' slow release (report §4.3, §5.3: a falling strain is reported late) dies out, so
+  the force that is judged is the one held;
+- HELD: the averaged force is inside the hold band ``max(hold_band_n, hold_band_fraction F*)``
+  (the supervisor's HOLDING); 0 V until the average falls below the band. At 0 V the screw
+  cannot raise the force, so a reading that climbs above the band is the gauges' drift: it is
+  reported, not acted on.
 
-The feed-forward target F*/G_b is the voltage the motor needs at stall; friction of the screw
-(the report's "disturbance") is overcome by the integral term.
+A force below the band closes again from the held force plus the friction learnt at the last
+stop (the breakaway drive), if the motor is known to bear on the closing side of the 50 um
+gear backlash (it drove the last closing). Otherwise - a grasp that starts pressing after a
+positioning move, whose motor may rest on the opening side - and for a force above the band,
+the regulator asks for a *re-grasp* (:attr:`ForceOutput.regrasp`): the supervisor opens the
+fingers a little and closes again at contact speed, the one way into a grasp that meets the
+band. Opening in small steps to shed force does not: the motor first crosses the backlash with
+the fingers locked, then drags them open at speed, and the gauges report the drop late, so a
+step sheds several newtons at once (a 13.5 N hold asked for 12 N fell to 0.7 N; closing again
+across the backlash overshot to 14.7 N, and the cycle ratcheted).
 """
 from __future__ import annotations
 
 import collections
+import enum
 from dataclasses import dataclass
+
+
+class Phase(enum.Enum):
+    CLOSING = 'closing'
+    SETTLING = 'settling'
+    HELD = 'held'
 
 
 @dataclass(frozen=True)
 class ForceControlConfig:
-    """Tuning of :class:`ForceRegulator` (defaults documented per field).
+    """Tuning of :class:`ForceRegulator`; each field: default, meaning.
 
-    dead_band_n = 0.12, dead_band_fraction = 0.012: half-width of the dead band,
-        max(dead_band_n, fraction * F*) (0.12 N at 5 N, 0.3 N at 25 N); inside it, 0 V.
-    stop_margin_fraction = 0.5: the regulator stops when the force is this share of the
-        band short of the target, leaving room for the gauge filter's lag.
+    dead_band_n = 0.12, dead_band_fraction = 0.012: half-width of the CLOSING stop band,
+        max(dead_band_n, fraction * F*).
+    stop_margin_fraction = 0.5: CLOSING stops this share of the dead band short of F*.
     stop_lead_s = 0.015, slope_window_s = 0.08: the stop test uses the force predicted
-        ``stop_lead_s`` ahead from its rise over the last ``slope_window_s`` - the gauge
-        filter's lag plus the time the fingers need to stop once the voltage is cut (on a
-        soft object the force still rises at several N/s when the band is reached).
-    rearm_factor = 2: a held force is corrected again only when the error exceeds this
-        many dead bands (hysteresis: no chatter at the band edge from noise); the correction
-        restarts the drive at the held force plus the friction learnt at the last stop.
-    hold_average_s = 0.3: while holding, the re-arm test uses the force averaged over this
-        time constant, so the gauges' noise does not trigger corrections.
+        ``stop_lead_s`` ahead from its rise over the last ``slope_window_s`` of samples.
+    stop_average_s = 0.03: the stop test reads the force averaged with this time constant
+        (and leads it by as much more).
+    hold_band_n = 0.3, hold_band_fraction = 0.03: half-width of the hold band (HOLDING),
+        max(hold_band_n, fraction * F*): 0.3 N at 5 N, 0.36 N at 12 N, 0.75 N at 25 N, the
+        grasp goal. HOLDING is entered inside it and left when the average leaves it; after
+        a stop, a force more than half the band short of F* is closed again (closing is
+        cheap and precise), so a hold starts near F* and the gauges' error stays inside.
+    settle_s = 0.6: 0 V after each stop before the force is judged (4 time constants of the
+        gauges' 0.15 s slow release).
+    hold_average_s = 0.3: time constant of the averaged force that is judged.
     integral_gain_per_s = 3: kappa of dF_d/dt = kappa (F* - F).
     max_drive_rate_n_per_s = 30: cap on dF_d/dt.
-    release_enabled = False: open to shed a force above the band. Off by default: the
-        opening motor first crosses the 50 um gear backlash with the fingers locked, then drags
-        them open abruptly, and the gauges' slow release hides the drop, so shedding force
-        overshoots and cycles. A force above the band is held and reported instead.
-    release_rate_n_per_s = 5: rise rate of the opening drive when releasing.
+    release_enabled = True: a force outside the band that closing cannot correct (above it,
+        or below it with the backlash side unknown) is re-grasped; off, it is held and
+        reported.
+    max_regrasps = 2: re-grasps per force request; then the force is held and reported.
     """
 
     dead_band_n: float = 0.12
@@ -55,12 +74,15 @@ class ForceControlConfig:
     stop_margin_fraction: float = 0.5
     stop_lead_s: float = 0.015
     slope_window_s: float = 0.08
-    rearm_factor: float = 2.0
+    stop_average_s: float = 0.03
+    hold_band_n: float = 0.3
+    hold_band_fraction: float = 0.03
+    settle_s: float = 0.6
     hold_average_s: float = 0.3
     integral_gain_per_s: float = 3.0
     max_drive_rate_n_per_s: float = 30.0
-    release_enabled: bool = False
-    release_rate_n_per_s: float = 5.0
+    release_enabled: bool = True
+    max_regrasps: int = 2
 
 
 @dataclass(frozen=True)
@@ -68,10 +90,11 @@ class ForceOutput:
     voltage_v: float
     in_band: bool
     detail: str
+    regrasp: bool = False
 
 
 class ForceRegulator:
-    """Integral force loop with a dead band and zero-voltage holding (see module docstring)."""
+    """Phased force loop with zero-voltage holding (see module docstring)."""
 
     def __init__(self, blocked_force_n_per_v: float, max_voltage_v: float,
                  config: ForceControlConfig | None = None) -> None:
@@ -79,36 +102,63 @@ class ForceRegulator:
         self.max_voltage_v = max_voltage_v
         self.config = config or ForceControlConfig()
         self.target_n: float | None = None
+        self.regrasps = 0
         self.reset()
 
     def reset(self) -> None:
-        self._held_n: float | None = None
+        self.phase = Phase.SETTLING
         self.friction_n = 0.0
+        self.engaged_closing = False
         self._time_s = 0.0
         self._history: collections.deque[tuple[float, float]] = collections.deque()
+        self._average_n: float | None = None
+        self._stop_force_n: float | None = None
+        self._closing_from_n: float | None = None
+        self._phase_s = 0.0
         self.hold_off_s = 0.0
         self.drive_n = 0.0
-        self.release_n = 0.0
-        self.holding = False
+
+    @property
+    def holding(self) -> bool:
+        """The force is held at 0 V inside the hold band."""
+        return self.phase == Phase.HELD
 
     def band_n(self, target_n: float | None = None) -> float:
-        """Half-width of the dead band at ``target_n`` (default the current target)."""
+        """Half-width of the CLOSING dead band at ``target_n`` (default the current target)."""
         target = self.target_n if target_n is None else target_n
         cfg = self.config
         return max(cfg.dead_band_n, cfg.dead_band_fraction * (target or 0.0))
 
-    def start(self, target_n: float, drive_n: float = 0.0, hold_off_s: float = 0.0) -> None:
-        """Begin regulating ``target_n`` from a closing drive ``drive_n`` (continuity), after
-        ``hold_off_s`` at 0 V (at contact: friction and the locking screw absorb the impact
-        before the drive resumes where the approach left it, just above friction)."""
+    def hold_band(self, target_n: float | None = None) -> float:
+        """Half-width of the hold band at ``target_n`` (default the current target)."""
+        target = self.target_n if target_n is None else target_n
+        cfg = self.config
+        return max(cfg.hold_band_n, cfg.hold_band_fraction * (target or 0.0))
+
+    def start(self, target_n: float, drive_n: float = 0.0, hold_off_s: float = 0.0, *,
+              settle_first: bool = False, engaged_closing: bool = True) -> None:
+        """Regulate ``target_n``. From a contact just made: CLOSING from the drive ``drive_n``
+        after ``hold_off_s`` at 0 V (the impact settles, then the drive resumes where the
+        approach left it). With ``settle_first`` (the fingers already press on something):
+        SETTLING, so the force held now is judged before anything moves; ``engaged_closing``
+        says whether the motor is known to bear on the closing side of the backlash."""
         self.target_n = target_n
         self.drive_n = max(drive_n, 0.0)
-        self.release_n = 0.0
-        self.holding = False
         self.hold_off_s = hold_off_s
+        self.engaged_closing = engaged_closing
+        self._average_n = None
+        self._history.clear()
+        self._enter(Phase.SETTLING if settle_first else Phase.CLOSING)
+
+    def _enter(self, phase: Phase) -> None:
+        self.phase = phase
+        self._phase_s = 0.0
+        self._stop_force_n = None
+        self._closing_from_n = None
 
     def step(self, force_n: float, dt_s: float) -> ForceOutput:
-        """Voltage for the measured holding force ``force_n`` (filtered, N)."""
+        """Voltage for the measured holding force ``force_n`` (filtered, N) after ``dt_s`` of
+        sample time (0 when no new sample arrived)."""
         if self.target_n is None:
             return ForceOutput(0.0, False, 'no force target')
         if self.hold_off_s > 0.0:
@@ -117,64 +167,93 @@ class ForceRegulator:
                                            f'{force_n:.2f} N')
         cfg = self.config
         self._time_s += dt_s
+        self._phase_s += dt_s
+        keep = dt_s / (cfg.hold_average_s + dt_s) if dt_s > 0.0 else 0.0
+        self._average_n = force_n if self._average_n is None else \
+            self._average_n + keep * (force_n - self._average_n)
+        if self.phase == Phase.CLOSING:
+            return self._closing(force_n, dt_s)
+        return self._judge(force_n)
+
+    def _rise_n_per_s(self, force_n: float) -> float:
         history = self._history
         history.append((self._time_s, force_n))
-        while len(history) > 2 and self._time_s - history[1][0] >= cfg.slope_window_s:
+        while len(history) > 2 and self._time_s - history[1][0] >= self.config.slope_window_s:
             history.popleft()
         span = history[-1][0] - history[0][0]
-        rising = max((force_n - history[0][1]) / span, 0.0) if span > 0.0 else 0.0
-        target = self.target_n
-        band = self.band_n()
-        error = target - force_n
-        if self.holding:
-            # Decide on a slow average: a held force does not change, its noise does.
-            keep = dt_s / (cfg.hold_average_s + dt_s)
-            self._held_n = force_n if self._held_n is None else \
-                self._held_n + keep * (force_n - self._held_n)
-            error = target - self._held_n
-            if error <= cfg.rearm_factor * band and (
-                    error >= -cfg.rearm_factor * band or not cfg.release_enabled):
-                return ForceOutput(0.0, True, f'holding {self._held_n:.2f} N '
-                                              f'(target {target:.2f} N)')
-            self.holding = False
-            self._held_n = None
-            error = target - force_n
-            # The screw moves only above load + friction: re-engage just below where it last
-            # moved (held force + the friction learnt at the last stop).
-            self.drive_n = (max(force_n, 0.0) + 0.9 * self.friction_n) if error > 0.0 else 0.0
-            self.release_n = 0.0
-        if error > 0.0:
-            if error - cfg.stop_lead_s * rising <= cfg.stop_margin_fraction * band:
-                return self._hold(force_n)
-            self.release_n = 0.0
-            rate = min(cfg.integral_gain_per_s * error, cfg.max_drive_rate_n_per_s)
-            self.drive_n += rate * dt_s
-            voltage = -self.drive_n / self.gain_n_per_v
-        else:
-            if -error <= band:
-                return self._hold(force_n)
-            if not cfg.release_enabled:
-                self.holding = True
-                self.drive_n = 0.0
-                return ForceOutput(0.0, True, f'holding {force_n:.2f} N, above the target '
-                                              f'{target:.2f} N + {band:.2f} N (no release)')
-            # Too much force: open with a slowly rising drive until back in the band.
-            self.drive_n = 0.0
-            self.release_n += cfg.release_rate_n_per_s * dt_s
-            voltage = self.release_n / self.gain_n_per_v
-        voltage = min(max(voltage, -self.max_voltage_v), self.max_voltage_v)
-        return ForceOutput(voltage, False,
-                           f'regulating {force_n:.2f} N towards {target:.2f} N')
+        # Over less than half the window the slope is the noise's (0.1 N in 2 ms reads as
+        # 50 N/s): no prediction until the window has filled that far.
+        if span < 0.5 * self.config.slope_window_s:
+            return 0.0
+        return max((force_n - history[0][1]) / span, 0.0)
 
-    def _hold(self, force_n: float) -> ForceOutput:
-        if self.drive_n > force_n:
-            # The drive that was moving the fingers, less the force they made: the friction.
-            self.friction_n = self.drive_n - force_n
-        self.holding = True
-        self._held_n = None
-        self.drive_n = 0.0
-        self.release_n = 0.0
-        return ForceOutput(0.0, True, f'holding {force_n:.2f} N (target {self.target_n:.2f} N)')
+    def _closing(self, force_n: float, dt_s: float) -> ForceOutput:
+        cfg = self.config
+        target = self.target_n
+        rising = self._rise_n_per_s(force_n)
+        # The stop test reads the force averaged over stop_average_s (one filtered sample has
+        # 0.1 N of noise, half the hold band at 5 N) and leads it by that lag too.
+        keep = dt_s / (cfg.stop_average_s + dt_s) if dt_s > 0.0 else 0.0
+        self._stop_force_n = force_n if self._stop_force_n is None else \
+            self._stop_force_n + keep * (force_n - self._stop_force_n)
+        if self._closing_from_n is None:
+            self._closing_from_n = force_n
+        error = target - self._stop_force_n
+        lead_s = cfg.stop_lead_s + cfg.stop_average_s
+        # A stop needs progress too: half the gap from where this closing began, so noise
+        # cannot stop a drive that has not yet moved the screw.
+        progressed = self._stop_force_n - self._closing_from_n >= \
+            0.5 * (target - self._closing_from_n)
+        if progressed and error - lead_s * rising <= cfg.stop_margin_fraction * self.band_n():
+            if self.drive_n > force_n:
+                # The drive that was moving the fingers, less the force they made: friction.
+                self.friction_n = self.drive_n - force_n
+            self.drive_n = 0.0
+            self._enter(Phase.SETTLING)
+            return ForceOutput(0.0, False, f'settling at {force_n:.2f} N '
+                                           f'(target {target:.2f} N)')
+        self.engaged_closing = True
+        rate = min(cfg.integral_gain_per_s * (target - force_n), cfg.max_drive_rate_n_per_s)
+        self.drive_n += rate * dt_s
+        voltage = max(-self.drive_n / self.gain_n_per_v, -self.max_voltage_v)
+        return ForceOutput(voltage, False, f'regulating {force_n:.2f} N towards {target:.2f} N')
+
+    def _judge(self, force_n: float) -> ForceOutput:
+        """SETTLING or HELD: 0 V; after the settling time, act on the averaged force."""
+        cfg = self.config
+        target, band = self.target_n, self.hold_band()
+        held_n = self._average_n
+        if self.phase == Phase.SETTLING and self._phase_s < cfg.settle_s:
+            if self._phase_s < cfg.settle_s - cfg.hold_average_s:
+                self._average_n = force_n    # the judged average covers the settle's end
+            return ForceOutput(0.0, False, f'settling at {force_n:.2f} N '
+                                           f'(target {target:.2f} N)')
+        settled = self.phase == Phase.SETTLING
+        short_n = 0.5 * band if settled else band
+        # Held at 0 V, the self-locking screw lets the force fall (the object creeps or
+        # slips) but never rise: a held force that reads higher is the gauges drifting, not
+        # a force to shed (a re-grasp for it would swap a drift for an impact).
+        below, above = held_n < target - short_n, settled and held_n > target + band
+        if below and self.engaged_closing:
+            self._enter(Phase.CLOSING)
+            self._history.clear()
+            self.drive_n = max(held_n, 0.0) + self.friction_n
+            return self._closing(force_n, 0.0)
+        if (below or above) and cfg.release_enabled and self.regrasps < cfg.max_regrasps:
+            self.regrasps += 1
+            self._enter(Phase.SETTLING)
+            why = 'above' if above else 'below'
+            return ForceOutput(0.0, False, f'held {held_n:.2f} N is {why} the band '
+                                           f'{target:.2f} +/- {band:.2f} N: re-grasping',
+                               regrasp=True)
+        if below or above:
+            return ForceOutput(0.0, False, f'held {held_n:.2f} N outside the band {target:.2f} '
+                                           f'+/- {band:.2f} N: not corrected (re-grasps '
+                                           f'{self.regrasps} of {cfg.max_regrasps})')
+        if self.phase != Phase.HELD:
+            self._enter(Phase.HELD)
+        drift = '' if held_n <= target + band else ' (reads above the band at 0 V: gauge drift)'
+        return ForceOutput(0.0, True, f'holding {held_n:.2f} N (target {target:.2f} N){drift}')
 
 
 @dataclass(frozen=True)

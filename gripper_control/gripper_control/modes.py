@@ -76,6 +76,11 @@ class ControllerConfig:
         2 ms force peak of 6 N at 44 mm held 115 N on a 30 mm object). An object of 1e6 N/m
         reaches 12 N within 12 um, one of 1e4 N/m (the softest the simulator takes) 6 N
         within 0.6 mm.
+      regrasp_voltage_v = 2, regrasp_max_gap_m = 2e-3, regrasp_timeout_s = 2: a re-grasp
+        (ForceRegulator) opens at this constant voltage (0.74 mm/s steady, never braking
+        towards the object) until the contact force reads below half the contact threshold,
+        then closes at contact speed; fingers still loaded after opening max_gap or after
+        the timeout stop there (stalled).
     Supervision (s, m):
       stall_window_s = 0.5, stall_progress_m = 0.1e-3: a move that makes less progress
         than this over the window while driving is stalled (position, not noisy velocity).
@@ -110,6 +115,9 @@ class ControllerConfig:
     search_speed_m_per_s: float = 0.5e-3
     contact_hold_off_s: float = 0.05
     free_travel_m: float = 1e-3
+    regrasp_voltage_v: float = 2.0
+    regrasp_max_gap_m: float = 2e-3
+    regrasp_timeout_s: float = 2.0
     stall_window_s: float = 0.5
     stall_progress_m: float = 0.1e-3
     move_timeout_factor: float = 2.0

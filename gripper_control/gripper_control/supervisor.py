@@ -102,6 +102,10 @@ class Supervisor:
         self._goal: GoalStatus | None = None
         self._travelling = False
         self._contact_opening_m: float | None = None   # where the force loop began
+        self._approach_width_m: float | None = None    # the face the approach slows for
+        self._regrasp_clearing = False
+        self._regrasp_since_s = 0.0
+        self._regrasp_from_m = 0.0
         self._last: Estimate | None = None
         self._dt_s = 0.0
 
@@ -132,15 +136,24 @@ class Supervisor:
         self._goal = None
         self.stall.reset()
         self._deadline_s = now + self.config.grasp_timeout_s
+        self.regulator.regrasps = 0
+        self._approach_width_m = intent.expected_width_m
         if self.mode in (Mode.FORCE_CONTROL, Mode.HOLDING) or (
                 self._last is not None
                 and self._last.force_n > self._contact_threshold_n(intent.force_n)):
+            # Pressing already: the force held now is judged first. Only the force loop
+            # leaves the motor bearing on the closing side of the backlash.
+            engaged = self.mode in (Mode.FORCE_CONTROL, Mode.HOLDING) and \
+                self.regulator.engaged_closing
             self._contact_opening_m = self._last.opening_m if self._last is not None else None
-            self._start_force(f'regulating towards {intent.force_n:.2f} N', keep_drive=False)
+            self._start_force(f'in contact: judging the held force against '
+                              f'{intent.force_n:.2f} N', keep_drive=False, settle_first=True,
+                              engaged_closing=engaged)
             return
         self.mode = Mode.APPROACHING
         self.target_opening_m = None
         self._travelling = False
+        self._regrasp_clearing = False
         if intent.expected_width_m is not None and self._last is not None:
             stop_at = intent.expected_width_m + self.config.approach_gap_m
             if self._last.opening_m > stop_at + self.config.positioning.restart_error_m:
@@ -204,7 +217,7 @@ class Supervisor:
                 self._deadline_s = e.time_s + self.config.grasp_timeout_s
                 self._start_force(f'contact at {e.opening_m:.4f} m before the goal '
                                   f'{target:.4f} m: holding at most {intent.max_force_n:.2f} N',
-                                  keep_drive=False)
+                                  keep_drive=False, settle_first=True)
                 return 0.0
             self._stop_on_contact(e, f'unexpected contact at {e.opening_m:.4f} m '
                                      f'({e.contact_force_n:.1f} N > '
@@ -237,12 +250,32 @@ class Supervisor:
         return 0.0
 
     def _approaching(self, e: Estimate, dt_s: float) -> float:
-        intent = self.intent
-        assert isinstance(intent, ForceIntent)
-        if e.contact_force_n > self._contact_threshold_n(intent.force_n):
+        target_n = self.target_force_n    # a set_force, or a goal's max_force on a re-grasp
+        threshold = self._contact_threshold_n(target_n)
+        if self._regrasp_clearing:
+            # Re-grasp: open gently (never the time-optimal law: its braking half closes, and
+            # under latency it drove a 0.3 mm move into the object at 300 N) until the
+            # fingers are free, then meet the object again at contact speed from there.
+            cfg = self.config
+            opened_m = e.opening_m - self._regrasp_from_m
+            if e.contact_force_n > 0.5 * threshold:
+                if opened_m > cfg.regrasp_max_gap_m or \
+                        e.time_s - self._regrasp_since_s > cfg.regrasp_timeout_s:
+                    self.stalled = True
+                    self.stop(f're-grasp: still {e.contact_force_n:.1f} N after opening '
+                              f'{opened_m * 1e3:.2f} mm in {e.time_s - self._regrasp_since_s:.1f}'
+                              ' s: holding with 0 V')
+                    return 0.0
+                return cfg.regrasp_voltage_v
+            self._regrasp_clearing = False
+            self._approach_width_m = e.opening_m - cfg.approach_margin_m
+            self.stall.reset()
+            self.approach.start(e.opening_m)
+            self.detail = f're-grasp: free at {e.opening_m:.4f} m; closing at contact speed'
+        if e.contact_force_n > threshold:
             self._contact_opening_m = e.opening_m
             self._start_force(f'contact at {e.opening_m:.4f} m: regulating towards '
-                              f'{intent.force_n:.2f} N', keep_drive=not self._travelling,
+                              f'{target_n:.2f} N', keep_drive=not self._travelling,
                               hold_off_s=self.config.contact_hold_off_s)
             self._travelling = False
             return self.regulator.step(e.force_n, dt_s).voltage_v
@@ -256,10 +289,10 @@ class Supervisor:
             self.approach.start(e.opening_m)
             self.detail = self._approach_detail()
         cfg = self.config
-        face = (None if intent.expected_width_m is None
-                else intent.expected_width_m + cfg.approach_margin_m)
+        width = self._approach_width_m
+        face = None if width is None else width + cfg.approach_margin_m
         speed = self.approach.speed_m_per_s(e.opening_m, face,
-                                            cfg.contact_speed_for_m_per_s(intent.force_n),
+                                            cfg.contact_speed_for_m_per_s(target_n),
                                             cfg.search_speed_m_per_s, cfg.approach_gain_per_s)
         if self.stall.update(e.time_s, e.opening_m - self.stroke_min_m, abs(e.voltage_v) > 2.0):
             self.stalled = True
@@ -275,6 +308,8 @@ class Supervisor:
                 and e.force_n < 0.5 * self.target_force_n:
             return self._approach_again(e, contact_m)
         out = self.regulator.step(e.force_n, dt_s)
+        if out.regrasp:
+            return self._regrasp(e, out.detail)
         if out.in_band:
             if self.mode != Mode.HOLDING:
                 self._deadline_s = None
@@ -290,9 +325,11 @@ class Supervisor:
 
     # Helpers ----------------------------------------------------------------------------------
 
-    def _start_force(self, detail: str, keep_drive: bool, hold_off_s: float = 0.0) -> None:
+    def _start_force(self, detail: str, keep_drive: bool, hold_off_s: float = 0.0,
+                     settle_first: bool = False, engaged_closing: bool = True) -> None:
         """Switch to the force loop; with ``keep_drive`` it resumes from the approach's drive
-        (which already overcomes friction), capped at the target."""
+        (which already overcomes friction), capped at the target; with ``settle_first`` (the
+        fingers already press) the held force is judged before anything moves."""
         last = self._last
         drive = 0.0
         if keep_drive and last is not None and last.voltage_v < 0.0:
@@ -301,9 +338,26 @@ class Supervisor:
             drive = last.force_n
         self.positioner.clear()
         self.target_opening_m = None
-        self.regulator.start(self.target_force_n, drive, hold_off_s)
+        self.regulator.start(self.target_force_n, drive, hold_off_s, settle_first=settle_first,
+                             engaged_closing=engaged_closing)
         self.mode = Mode.FORCE_CONTROL
         self.detail = detail
+
+    def _regrasp(self, e: Estimate, why: str) -> float:
+        """Open until the fingers are free, then close onto the object again at contact speed
+        (ForceRegulator's docstring says why)."""
+        cfg = self.config
+        self._contact_opening_m = None
+        self._regrasp_clearing = True
+        self._regrasp_since_s = e.time_s
+        self._regrasp_from_m = e.opening_m
+        self._travelling = False
+        self.target_opening_m = None
+        self.positioner.clear()
+        self.stall.reset()
+        self.mode = Mode.APPROACHING
+        self.detail = f'{why}: opening until the fingers are free'
+        return cfg.regrasp_voltage_v
 
     def _approach_again(self, e: Estimate, contact_m: float) -> float:
         """The contact detected at ``contact_m`` was not one (see free_travel_m): close

@@ -92,7 +92,7 @@ def test_obstacle_stops_a_move(description):
 def test_goal_closing_on_an_object_stalls_and_holds(description):
     loop = make_loop(description, 'centred', initial_opening_m=0.0305, stiffness=1e5)
     assert loop.controller.command_gripper(0.02, 10.0).success
-    loop.run(6.0, until=lambda r: loop.controller.goal_status().done)
+    loop.run(12.0, until=lambda r: loop.controller.goal_status().done)
     status = loop.controller.goal_status()
     assert status.done and status.stalled and not status.reached_goal
 

@@ -33,7 +33,7 @@ WATCHDOG_S = 0.25                  # the later of the driver's (0.2 s) and the b
 
 
 def _grasp_with_stalls(description, seed: int, stiffness_n_per_m: float = 1e6,
-                       duration_s: float = 10.0) -> tuple[float, Mode]:
+                       duration_s: float = 26.0) -> tuple[float, Mode]:
     """Largest true finger force of a MEDIUM grasp from 45 mm, and the final mode."""
     rng = random.Random(seed)
     scenario = load_scenario('centred')

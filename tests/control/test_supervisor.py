@@ -63,7 +63,7 @@ def test_goal_with_max_force_holds_on_contact_and_reports_stalled(feed):
         result = feed(0.0499, forces=(6.0, 6.0))
     assert result.state.mode == Mode.FORCE_CONTROL
     assert result.state.target_force_n == 10.0
-    for _ in range(100):
+    for _ in range(int(1.0 / DT)):    # the force held on contact is judged after settle_s
         result = feed(0.0499, forces=(10.0, 10.0))
     assert result.state.mode == Mode.HOLDING and result.voltage_v == 0.0
     status = feed.c.goal_status()
