@@ -19,7 +19,7 @@ from gripper_msgs.msg import GripperState
 from gripper_msgs.srv import SetForce, SetOpening
 
 from .processes import wait_until
-from .suite import VirtualDevice, sensors, start_driver
+from .suite import VirtualDevice, sensors, start_driver, wait_publishing
 
 MODES = {v: k for k, v in vars(GripperState).items() if k.isupper() and isinstance(v, int)}
 # The default 'centred' 3 cm bolted object, fingers 2 mm from it.
@@ -57,6 +57,7 @@ def start_controller(ros, launch, namespace: str = '', label: str = 'controller'
     prefix = namespace.rstrip('/')
     ros.wait_ready(process, services=[f'{prefix}/set_opening', f'{prefix}/set_force',
                                       f'{prefix}/stop'])
+    wait_publishing(ros, process, GripperState, f'{prefix}/state')
     return process
 
 
@@ -141,13 +142,35 @@ class Gripper:
 
     def move_to(self, device: VirtualDevice, opening: float, timeout_s: float = 15.0,
                 tolerance_m: float = 5e-4) -> None:
-        reply = self.set_opening(opening)
-        assert reply.success, reply.message
-        wait_until(lambda: abs(device.status()['opening_m'] - opening) < tolerance_m and
-                   self.mode() in (GripperState.IDLE, GripperState.POSITIONING,
-                                   GripperState.STOPPED_ON_CONTACT) and
-                   device.status()['voltage_v'] == 0.0, timeout_s,
-                   f'the move to {opening} m ({self.describe()})', period_s=0.1)
+        """set_opening and wait until the device's fingers are there at 0 V. A move that a
+        fault ended on the way (a restarted driver's first samples, a link still paused) is
+        asked again once the controller takes requests again."""
+        deadline = time.monotonic() + timeout_s
+
+        def arrived() -> bool:
+            status = device.status()
+            return abs(status['opening_m'] - opening) < tolerance_m and \
+                status['voltage_v'] == 0.0
+        while True:
+            reply = self.set_opening(opening)
+            if reply.success:
+                after = ros_now(self.ros)
+                ended = self.state.wait_for(
+                    lambda m, after=after: _stamp(m) > after and (
+                        m.mode != GripperState.POSITIONING or m.at_target),
+                    max(0.5, deadline - time.monotonic()),
+                    f'the move to {opening} m to end ({self.describe()})')
+                if ended.mode in (GripperState.POSITIONING, GripperState.IDLE,
+                                  GripperState.STOPPED_ON_CONTACT) and arrived():
+                    return
+                if ended.mode == GripperState.POSITIONING:
+                    wait_until(arrived, max(0.5, deadline - time.monotonic()),
+                               f'the fingers at {opening} m at 0 V ({self.describe()})',
+                               period_s=0.05)
+                    return
+            assert time.monotonic() < deadline, \
+                f'the move to {opening} m: {reply.message}; {self.describe()}'
+            time.sleep(0.2)
 
 
 def _stamp(message) -> float:

@@ -25,7 +25,26 @@ def start_driver(ros, launch, *params: str, namespace: str = '', label: str = 'd
     process = launch('driver', *args, label=label)
     prefix = namespace.rstrip('/') if namespace else ''
     ros.wait_ready(process, nodes=[f'{prefix}/gripper_driver'], topics=[f'{prefix}/sensors'])
+    wait_publishing(ros, process, SensorReadings, f'{prefix}/sensors')
     return process
+
+
+def wait_publishing(ros, process, message_type, topic: str, timeout_s: float = 30.0) -> None:
+    """Wait for a message on ``topic`` on a subscription made now, so from ``process``: the
+    graph keeps the names of a process stopped a moment ago (the previous test's driver), so
+    names on the graph do not prove that the new one is up."""
+    probe = ros.subscribe(message_type, topic, maxlen=1)
+
+    def received():
+        if not process.alive():
+            raise RuntimeError(f'{process.name} exited with {process.process.returncode}:\n'
+                               + process.log()[-3000:])
+        return probe.count > 0
+    try:
+        wait_until(received, timeout_s, f'{process.name} publishing on {topic}',
+                   health=lambda: ros.check(waiting_on=probe))
+    finally:
+        ros.drop(probe.subscription)
 
 
 def start_suite(ros, launch, *driver_params: str, namespace: str = '',
