@@ -1,0 +1,119 @@
+"""The tests' own ROS client says at once, and why, when it can no longer receive.
+
+A session-wide client whose spin thread had died passed every graph check (names are on the
+graph without spinning) and then timed out on every message in every later test. Each case
+here breaks a real client (rclpy, in this process) one way and asks that the next wait fails
+at once with :class:`RosClientBroken` naming the cause, and that a merely quiet publisher is
+not taken for a broken client.
+"""
+from __future__ import annotations
+
+import threading
+import time
+
+import pytest
+import rclpy
+from rclpy.node import Node
+from std_msgs.msg import Float64
+
+import support.ros_client as ros_client
+from support.ros_client import RosClient, RosClientBroken
+
+
+@pytest.fixture
+def client():
+    client = RosClient('ros_client_under_test')
+    yield client
+    client.close()
+
+
+def _quick(wait, limit_s: float = 3.0):
+    """Run ``wait``; it must raise RosClientBroken within ``limit_s``. Return the message."""
+    start = time.monotonic()
+    with pytest.raises(RosClientBroken) as raised:
+        wait()
+    assert time.monotonic() - start < limit_s, 'the broken client was noticed late'
+    return str(raised.value)
+
+
+def test_a_dead_spin_thread_fails_the_next_wait_with_its_traceback(client):
+    publisher = client.publisher(Float64, '/ros_client_test/boom')
+    client.node.create_subscription(Float64, '/ros_client_test/boom',
+                                    lambda message: 1 / 0, 10)
+    collector = client.subscribe(Float64, '/ros_client_test/other')
+    deadline = time.monotonic() + 5.0
+    while client._thread.is_alive() and time.monotonic() < deadline:
+        publisher.publish(Float64(data=1.0))
+        time.sleep(0.05)
+    message = _quick(lambda: collector.wait_for(timeout_s=20.0))
+    assert 'spin thread died' in message and 'ZeroDivisionError' in message
+
+
+def test_a_shut_down_context_fails_the_next_wait(client):
+    collector = client.subscribe(Float64, '/ros_client_test/any')
+    rclpy.try_shutdown(context=client.context)
+    message = _quick(lambda: collector.wait_for(timeout_s=20.0))
+    assert 'context' in message
+
+
+def test_a_callback_that_never_returns_is_named(client, monkeypatch):
+    monkeypatch.setattr(ros_client, 'STALL_LIMIT_S', 0.5)
+    release = threading.Event()
+    publisher = client.publisher(Float64, '/ros_client_test/stuck')
+    client.node.create_subscription(Float64, '/ros_client_test/stuck',
+                                    lambda message: release.wait(10.0), 10)
+    collector = client.subscribe(Float64, '/ros_client_test/other')
+    time.sleep(0.3)
+    publisher.publish(Float64(data=1.0))
+    try:
+        message = _quick(lambda: collector.wait_for(timeout_s=20.0))
+    finally:
+        release.set()
+    assert 'inside one callback' in message and 'release.wait' in message
+
+
+def _silent_publisher(name: str, spin: bool):
+    """A node in its own context publishing nothing on ``name``; spun or not."""
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = Node('silent_publisher', context=context)
+    node.create_publisher(Float64, name, 10)
+    executor = None
+    if spin:
+        executor = rclpy.executors.SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        threading.Thread(target=executor.spin, daemon=True).start()
+
+    def close():
+        if executor is not None:
+            executor.shutdown(timeout_sec=2.0)
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    return close
+
+
+def test_a_publisher_whose_node_does_not_answer_means_nothing_is_received(client, monkeypatch):
+    monkeypatch.setattr(ros_client, 'QUIET_LIMIT_S', 1.0)
+    monkeypatch.setattr(ros_client, 'PROBE_TIMEOUT_S', 1.0)
+    close = _silent_publisher('/ros_client_test/dead', spin=False)
+    try:
+        collector = client.subscribe(Float64, '/ros_client_test/dead')
+        message = _quick(lambda: collector.wait_for(timeout_s=30.0), limit_s=8.0)
+    finally:
+        close()
+    assert 'receives nothing over DDS' in message
+
+
+def test_a_quiet_publisher_is_only_a_timeout(client, monkeypatch):
+    monkeypatch.setattr(ros_client, 'QUIET_LIMIT_S', 1.0)
+    monkeypatch.setattr(ros_client, 'PROBE_TIMEOUT_S', 2.0)
+    close = _silent_publisher('/ros_client_test/quiet', spin=True)
+    try:
+        collector = client.subscribe(Float64, '/ros_client_test/quiet')
+        with pytest.raises(TimeoutError) as raised:
+            collector.wait_for(timeout_s=4.0, what='a message that never comes')
+    finally:
+        close()
+    assert not isinstance(raised.value, RosClientBroken)
+    assert '/ros_client_test/quiet: 0 messages' in str(raised.value)
+    client.check()     # and the client is still healthy
