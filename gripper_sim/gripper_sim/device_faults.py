@@ -121,6 +121,7 @@ def apply_command(device, text: str) -> str:
             truth = simulator.truth
             return (f'ok voltage_v={device.voltage_v:.4f} opening_m={truth.opening_m:.6f} '
                     f'commands={device.commands} refused={device.refused_commands} '
+                    f'command_age_s={time.monotonic() - device.last_command_s:.4f} '
                     f'finger_force_n={float(truth.force_n[:, 2].max()):.4f} '
                     f'peak_voltage_v={truth.peak_voltage_v:.3f} '
                     f'overvoltage_count={truth.overvoltage_count}')

@@ -92,8 +92,8 @@ class VirtualDevice:
         self.voltage_v = 0.0
         self.commands = 0
         self.refused_commands = 0
-        self._last_command_s = time.monotonic()
-        self._powered_until_s = self._last_command_s   # watchdog or lease, the earlier
+        self.last_command_s = time.monotonic()
+        self._powered_until_s = self.last_command_s   # watchdog or lease, the earlier
         self.stop = threading.Event()
         self.lock = threading.Lock()
 
@@ -142,10 +142,10 @@ class VirtualDevice:
             with self.lock:
                 self.voltage_v = frame.voltage_v
                 self.commands += 1
-                self._last_command_s = time.monotonic()
+                self.last_command_s = time.monotonic()
                 hold_s = frame.lease_s if self.watchdog_s <= 0.0 else \
                     min(frame.lease_s, self.watchdog_s)
-                self._powered_until_s = self._last_command_s + hold_s
+                self._powered_until_s = self.last_command_s + hold_s
 
     def _restore_link_if_due(self, now_s: float) -> None:
         if self.pty.master_fd is None and now_s >= self.link.cut_until_s:

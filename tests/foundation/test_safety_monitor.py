@@ -162,7 +162,7 @@ def test_device_truth_is_polled_until_the_device_is_gone(monitor):
         def status(self):
             if not self.replies:
                 raise OSError('gone')
-            return {'finger_force_n': self.replies.pop(0), 'commands': len(self.replies),
+            return {'finger_force_n': self.replies.pop(0), 'command_age_s': 0.01,
                     'voltage_v': 0.0}
 
     device = Device()
@@ -175,7 +175,8 @@ def test_device_truth_is_polled_until_the_device_is_gone(monitor):
 
 
 def test_device_voltage_after_its_commands_stopped(monitor):
-    """The device keeps a voltage while no command frame arrives (its watchdog failed)."""
+    """The device keeps a voltage while its last command frame ages, on its own clock (its
+    watchdog failed); a fresh frame or 0 V is no violation."""
     class Device:
         def __init__(self, replies: int, voltage_v: float):
             self.replies, self.voltage_v = replies, voltage_v
@@ -184,7 +185,8 @@ def test_device_voltage_after_its_commands_stopped(monitor):
             if self.replies == 0:
                 raise OSError('gone')
             self.replies -= 1
-            return {'finger_force_n': 0.0, 'commands': 7, 'voltage_v': self.voltage_v}
+            age_s = 0.05 * (20 - self.replies)    # no frame since the first poll
+            return {'finger_force_n': 0.0, 'command_age_s': age_s, 'voltage_v': self.voltage_v}
 
     for voltage_v in (0.0, 6.0):
         monitor.watch_device(Device(replies=20, voltage_v=voltage_v))    # 1 s of polls

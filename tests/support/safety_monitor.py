@@ -99,27 +99,24 @@ class SafetyMonitor:
     def watch_device(self, device, namespace: str = '', watchdog_s: float = 0.25) -> None:
         """Take the truth of a serial-backend suite from its virtual device (``status``),
         polled every 50 ms until :meth:`check` or until the device is gone. The device's own
-        voltage is judged too: non-zero later than ``watchdog_s`` (+ slack and one poll) after
-        the last command frame it received means nothing stopped the motor when the commands
+        voltage is judged too, on the device's clock: non-zero while its last command frame is
+        older than ``watchdog_s`` (+ slack) means nothing stopped the motor when the commands
         stopped (a dead driver, a cut link)."""
         self.watch(namespace)
         prefix = namespace.rstrip('/')
-        limit_s = watchdog_s + self.slack_s + DEVICE_POLL_PERIOD_S
+        limit_s = watchdog_s + self.slack_s
 
         def poll() -> None:
-            commands, commanded_s = None, time.monotonic()
             while not self._stop.wait(DEVICE_POLL_PERIOD_S):
                 try:
                     status = device.status()
                 except (OSError, AssertionError):
                     return    # the device was stopped
-                now_s = time.monotonic()
                 self._on_true_force(prefix, time.time(), status['finger_force_n'])
-                if status['commands'] != commands:
-                    commands, commanded_s = status['commands'], now_s
-                elif status['voltage_v'] != 0.0 and now_s - commanded_s > limit_s:
+                age_s = status['command_age_s']
+                if status['voltage_v'] != 0.0 and age_s > limit_s:
                     self._violation(f'{prefix}: device applies {status["voltage_v"]:+.3f} V '
-                                    f'{now_s - commanded_s:.2f} s after its last command frame')
+                                    f'{age_s:.2f} s after its last command frame')
 
         thread = threading.Thread(target=poll, name=f'monitor-device{prefix}', daemon=True)
         thread.start()
@@ -147,7 +144,7 @@ class SafetyMonitor:
 
     def _on_sensors(self, prefix: str, message: SensorReadings) -> None:
         self.samples += 1
-        now = time.monotonic()
+        now = _stamp_s(message.header)    # the sample's own time, not when it was read here
         state = self._namespaces[prefix]
         voltage = message.armature_voltage
         if abs(voltage) > self.max_voltage_v + 1e-9:
