@@ -98,7 +98,7 @@ def run_case(ros, diagnostics: Diagnostics, kind: str, rate_hz: float, duration_
         alive = all(p.alive() for p in processes.values())
     finally:
         launch.stop_all()
-        ros.node.destroy_subscription(subscription)
+        ros.drop(subscription)
     prefix = f'{namespace}/'
     rates = [float(v['rate_hz_achieved']) for name, rows in diagnostics.history.items()
              if name.startswith(prefix) for _, v in rows if 'rate_hz_achieved' in v]

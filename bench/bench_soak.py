@@ -218,7 +218,7 @@ class Suite:
 
     def close(self) -> None:
         for subscription in self.subscriptions:
-            self.ros.node.destroy_subscription(subscription)
+            self.ros.drop(subscription)
         self.subscriptions = []
 
     # load --------------------------------------------------------------------------------
@@ -413,7 +413,7 @@ def run_soak(ros, launch, specs: list[SuiteSpec], duration_s: float, warmup_s: f
     finally:
         for suite in suites:
             suite.close()
-        ros.node.destroy_subscription(diag_sub)
+        ros.drop(diag_sub)
     observer = resources[('', 'observer (this process)')]
     return {'suites': figures, 'crosstalk': checks, 'observer': observer,
             'duration_s': elapsed}

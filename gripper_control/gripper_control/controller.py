@@ -109,11 +109,19 @@ class MotionObserver:
     error, so the rate estimate has no steady bias.
     """
 
+    # A sample further than this from the prediction is an outlier (a wiper lifting off the
+    # potentiometer track, a noise spike): the free speed covers 18 um per 2 ms sample and the
+    # model's error over a 0.3 s stall about 0.3 mm. Only JUMP_PERSIST_SAMPLES in a row move
+    # the estimate there (the opening really is elsewhere).
+    JUMP_GATE_M = 1e-3
+    JUMP_PERSIST_SAMPLES = 3
+
     def __init__(self, model: PlantModel, bandwidth_rad_per_s: float = 40.0) -> None:
         self.model = model
         self.bandwidth = bandwidth_rad_per_s
         self._cache: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.state: np.ndarray | None = None
+        self.outliers = 0
 
     def reset(self, opening_m: float, rate_m_per_s: float = 0.0) -> None:
         self.state = np.array([opening_m, rate_m_per_s, 0.0])
@@ -158,7 +166,17 @@ class MotionObserver:
             return self.state
         phi, gamma, gain = self._matrices(dt_s)
         predicted = phi @ self.state + gamma * voltage_v
-        self.state = predicted + gain * (opening_m - predicted[0])
+        innovation = opening_m - predicted[0]
+        if abs(innovation) > self.JUMP_GATE_M:
+            self.outliers += 1
+            if self.outliers < self.JUMP_PERSIST_SAMPLES:
+                self.state = predicted      # ride over it on the model
+            else:
+                self.state = np.array([opening_m, predicted[1], predicted[2]])
+                self.outliers = 0
+            return self.state
+        self.outliers = 0
+        self.state = predicted + gain * innovation
         return self.state
 
 

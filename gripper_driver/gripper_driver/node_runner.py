@@ -2,7 +2,8 @@
 
 ``run_node(factory)`` initialises rclpy, builds the node, spins it until SIGINT or shutdown,
 and tears it down. A :class:`ParameterError` at start-up is logged with the parameter and the
-bound and ends the process with exit code 2; SIGINT ends it with 0.
+bound and ends the process with exit code 2; SIGINT or SIGTERM ends it with 0, also when the
+signal lands while a callback is using the context.
 """
 from __future__ import annotations
 
@@ -34,6 +35,11 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None,
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        if rclpy.ok():
+            raise
+        # SIGINT or SIGTERM shut the context down under a callback in flight (its publish or
+        # take then fails on the invalid context): the stop was asked for, so it is clean.
     finally:
         if node is not None:
             node.destroy_node()

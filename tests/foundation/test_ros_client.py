@@ -117,3 +117,44 @@ def test_a_quiet_publisher_is_only_a_timeout(client, monkeypatch):
     assert not isinstance(raised.value, RosClientBroken)
     assert '/ros_client_test/quiet: 0 messages' in str(raised.value)
     client.check()     # and the client is still healthy
+
+
+def test_subscriptions_destroyed_while_spinning_do_not_kill_the_client(client):
+    """The wedge of issue 12: rclpy's executor adds a subscription's QoS event handlers to its
+    wait set unguarded, so a subscription destroyed by the test thread meanwhile raised
+    InvalidHandle in the spin thread and killed it (seen: 'cannot use Destroyable because
+    destruction was requested' in event_handler.add_to_wait_set). Subscriptions on busy
+    topics made and destroyed for 15 s (about 0.25 such races a second here): the client
+    rides over each and still receives."""
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = Node('race_publisher', context=context)
+    publishers = [node.create_publisher(Float64, f'/ros_client_test/race{i}', 10)
+                  for i in range(4)]
+    stop = threading.Event()
+
+    def publish():
+        while not stop.is_set():
+            for publisher in publishers:
+                publisher.publish(Float64(data=1.0))
+            time.sleep(0.0005)
+    thread = threading.Thread(target=publish, daemon=True)
+    thread.start()
+    try:
+        kept = [client.subscribe(Float64, f'/ros_client_test/race{i % 4}') for i in range(20)]
+        end = time.monotonic() + 15.0
+        while time.monotonic() < end:
+            made = [client.subscribe(Float64, f'/ros_client_test/race{i % 4}')
+                    for i in range(10)]
+            time.sleep(0.01)
+            for collector in made:
+                client.drop(collector.subscription)
+            client.check()
+        before = kept[0].count
+        kept[0].wait_for(lambda message: kept[0].count > before + 10, 5.0, 'more messages')
+    finally:
+        stop.set()
+        thread.join(timeout=2.0)
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    print(f'destroy races ridden over: {client.destroy_races}')

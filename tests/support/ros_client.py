@@ -14,11 +14,19 @@ the cause, when
 
 A broken client stays broken (every later wait fails at once); the ``ros`` fixture gives each
 test module a client of its own, so one broken client cannot fail the modules after it.
+
+The wedge this guards against was a race in rclpy's executor: it adds each subscription's QoS
+event handlers to its wait set without guarding against their destruction, so a subscription
+the test thread destroyed meanwhile (after every test, the conftest drops the test's own)
+raised InvalidHandle in the spin thread and killed it, silently. Graph queries still answered,
+so every later setup found its nodes "ready" and then waited for messages nobody took. The
+spin loop now rides over that one exception right after a destroy of ours (``_spin``).
 :meth:`RosClient.describe` reports what each subscription received and when, for the report
 of a failing test.
 """
 from __future__ import annotations
 
+import math
 import sys
 import threading
 import time
@@ -29,12 +37,14 @@ from typing import Any
 import rclpy
 from rcl_interfaces.srv import ListParameters
 from rclpy.action import ActionClient
+from rclpy.exceptions import InvalidHandle
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 
 from .processes import wait_until
 
+DESTROY_RACE_S = 1.0      # an InvalidHandle this soon after a destroy of ours is that race
 STALL_LIMIT_S = 10.0      # a test callback takes microseconds; 10 s is a blocked spin thread
 QUIET_LIMIT_S = 8.0       # nothing at all from matched publishers for this long: probe DDS
 PROBE_TIMEOUT_S = 5.0
@@ -119,6 +129,8 @@ class RosClient:
         self.started_s = time.monotonic()
         self.last_message_s = self.started_s
         self.spins = 0
+        self.destroy_races = 0
+        self._destroyed_s = -math.inf
         self._last_spin_s = self.started_s
         self._broken: str | None = None
         self._closing = threading.Event()
@@ -129,7 +141,18 @@ class RosClient:
     def _spin(self) -> None:
         try:
             while not self._closing.is_set() and self.context.ok():
-                self.executor.spin_once(timeout_sec=0.1)
+                try:
+                    self.executor.spin_once(timeout_sec=0.1)
+                except InvalidHandle:
+                    # rclpy's executor adds a subscription's QoS event handlers to its wait
+                    # set unguarded (executors.py, add_to_wait_set): a subscription destroyed
+                    # by the test thread meanwhile raises here, and killed the spin thread of
+                    # the old session-wide client - every later test then waited for
+                    # messages nobody took. Right after a destroy of ours it is that race:
+                    # the next spin_once builds a new wait set without the entity.
+                    if time.monotonic() - self._destroyed_s > DESTROY_RACE_S:
+                        raise
+                    self.destroy_races += 1
                 self.spins += 1
                 self._last_spin_s = time.monotonic()
         except ExternalShutdownException:
@@ -206,7 +229,8 @@ class RosClient:
         now = time.monotonic()
         lines = [f'test-side ROS client {self.node.get_name()}: spin thread '
                  f'{"alive" if self._thread.is_alive() else "DEAD"}, {self.spins} spins, last '
-                 f'{now - self._last_spin_s:.2f} s ago; context '
+                 f'{now - self._last_spin_s:.2f} s ago, {self.destroy_races} destroy races '
+                 f'ridden over; context '
                  f'{"ok" if self.context.ok() else "SHUT DOWN"}; up {now - self.started_s:.0f} s']
         lines += ['  ' + collector.record() for collector in self.collectors]
         return '\n'.join(lines)
@@ -257,10 +281,13 @@ class RosClient:
         return collector
 
     def drop(self, subscription) -> None:
-        """Destroy a subscription and forget its collector."""
+        """Destroy a subscription and forget its collector (the spin thread rides over the
+        executor's race with the destruction, see ``_spin``)."""
         self.collectors = [c for c in self.collectors
                            if getattr(c, 'subscription', None) is not subscription]
+        self._destroyed_s = time.monotonic()
         self.node.destroy_subscription(subscription)
+        self._destroyed_s = time.monotonic()
 
     def publisher(self, message_type, topic: str, qos: QoSProfile | int = 10):
         return self.node.create_publisher(message_type, topic, qos)
