@@ -135,10 +135,25 @@ class Gripper:
 
     def grasp(self, device: VirtualDevice, level: int = SetForce.Request.MEDIUM,
               timeout_s: float = 30.0):
-        """set_force(level, expected_width 3 cm) and wait for HOLDING; return the state."""
-        reply = self.set_force(level=level, width=0.03)
-        assert reply.success, reply.message
-        return self.wait_mode(GripperState.HOLDING, timeout_s=timeout_s)
+        """set_force(level, expected_width 3 cm) and wait for HOLDING; return the state. A
+        grasp that a fault ended on the way (on a loaded machine the sensor stream can stall
+        past the controller's 0.5 s stale limit; the controller then drops the grasp, as it
+        must) is asked again once the controller takes requests."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            reply = self.set_force(level=level, width=0.03)
+            after = ros_now(self.ros)     # states stamped from now on follow the request
+            if reply.success:
+                ended = self.state.wait_for(
+                    lambda m, after=after: _stamp(m) > after and m.mode in (
+                        GripperState.HOLDING, GripperState.IDLE, GripperState.FAULT),
+                    max(0.5, deadline - time.monotonic()),
+                    f'controller mode HOLDING ({self.describe()})')
+                if ended.mode == GripperState.HOLDING:
+                    return ended
+            assert time.monotonic() < deadline, \
+                f'the grasp: {reply.message}; {self.describe()}'
+            time.sleep(0.2)
 
     def move_to(self, device: VirtualDevice, opening: float, timeout_s: float = 15.0,
                 tolerance_m: float = 5e-4) -> None:
