@@ -5,7 +5,8 @@ SHELL := /bin/bash
 PYTHON ?= python3.11
 VENV := .venv
 VPY := $(VENV)/bin/python
-PY_PACKAGES := gripper_driver gripper_estimation gripper_sim gripper_control
+PY_PACKAGES := gripper_description gripper_common gripper_driver gripper_estimation gripper_sim \
+	gripper_control gripper_bringup
 MSG_SOURCES := $(wildcard gripper_msgs_py/msg/*.msg gripper_msgs_py/srv/*.srv \
 	gripper_msgs_py/action/*.action) gripper_msgs_py/package.xml gripper_msgs_py/venv_build.py
 PACKAGE_SOURCES := $(shell find $(PY_PACKAGES) config -type f \( -name "*.py" -o -name "*.cfg" \

@@ -1,6 +1,6 @@
 """Benchmark of the contact estimator on simulator data with ground truth (printed only).
 
-Run: PYTHONPATH=gripper_driver:gripper_estimation:gripper_sim .venv/bin/python \
+Run: (after make setup) .venv/bin/python \
      bench/bench_estimation.py [--quick]
 
 Simulator path (the figures that count). Each scenario is built with gripper_sim.scenario
@@ -29,8 +29,8 @@ from dataclasses import replace
 
 import numpy as np
 
+from gripper_description.description import GripperDescription
 from gripper_driver.calibration import Calibration
-from gripper_driver.description import GripperDescription
 from gripper_estimation.beam import BeamSections, finger2_force
 from gripper_estimation.estimator import ContactEstimator, ContactEstimatorConfig
 from gripper_estimation.grasp import FingerContactView, GraspClass, GraspConfig, classify_grasp

@@ -14,7 +14,7 @@ Figures from the simulator's ground truth holding force (mean of the two fingers
 Baseline: close at full speed (-24 V) until the same contact detection (2 N), then a plain
 proportional force loop u = -Kp (F* - F) on the same filtered force, Kp = 0.5 V/N.
 
-Run: PYTHONPATH=gripper_driver:gripper_estimation:gripper_sim:gripper_control \
+Run: (after make setup)
      .venv/bin/python bench/bench_force.py [--quick]
 """
 from __future__ import annotations
@@ -25,13 +25,14 @@ import math
 import time
 
 import numpy as np
+from common import REPO  # noqa: F401 (puts tests/ on sys.path, for support.closed_loop)
 
-from gripper_control.closed_loop import ClosedLoop
 from gripper_control.controller import holding_force_n
 from gripper_control.modes import Mode
-from gripper_driver.description import GripperDescription
+from gripper_description.description import GripperDescription
 from gripper_sim.scenario import load_scenario
 from gripper_sim.simulator import Simulator
+from support.closed_loop import ClosedLoop
 
 WIDTH_M = 0.03
 START_M = 0.036

@@ -13,7 +13,7 @@ Baseline: a PID on the measured opening (derivative on the driver's filtered rat
 the same 24 V, tuned by a grid search on the default plant for the minimum mean settle time
 over the 1 and 5 cm moves, among gains without overshoot (> 0.1 mm) on either.
 
-Run: PYTHONPATH=gripper_driver:gripper_estimation:gripper_sim:gripper_control \
+Run: (after make setup)
      .venv/bin/python bench/bench_positioning.py [--quick]
 """
 from __future__ import annotations
@@ -25,13 +25,14 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from common import REPO  # noqa: F401 (puts tests/ on sys.path, for support.closed_loop)
 
-from gripper_control.closed_loop import ClosedLoop
 from gripper_control.controller import GripperController
 from gripper_control.time_optimal import minimum_time_s
-from gripper_driver.description import GripperDescription
+from gripper_description.description import GripperDescription
 from gripper_sim.scenario import load_scenario
 from gripper_sim.simulator import Simulator
+from support.closed_loop import ClosedLoop
 
 SETTLE_BAND_M = 0.05e-3
 TOLERANCE_M = 0.5e-3

@@ -5,7 +5,7 @@ points) and a grasp (close on the centred bolted object at -6 V, hold at 0 V, op
 each with the physics alone (advance in 0.1 s chunks) and as a driver uses it (advance 2 ms,
 then sample(), i.e. 500 Hz). Then the same at a step 10x finer, as a baseline.
 
-    PYTHONPATH=gripper_driver:gripper_estimation:gripper_sim .venv/bin/python \
+    (after make setup) .venv/bin/python \
         bench/bench_sim_realtime.py
 """
 from __future__ import annotations
@@ -14,7 +14,7 @@ import argparse
 import os
 import time
 
-from gripper_driver.description import GripperDescription
+from gripper_description.description import GripperDescription
 from gripper_sim.scenario import load_scenario
 from gripper_sim.simulator import DEFAULT_STEP_S, Simulator
 

@@ -46,13 +46,13 @@ from common import (
     p50_p99_max,
     sensor_qos,
     setup_environment,
-    stamp_s,
     table,
 )
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from std_srvs.srv import Trigger
 
+from gripper_common.stamps import stamp_s
 from gripper_msgs.msg import (
     ArmatureCommand,
     ContactEstimate,
@@ -162,7 +162,7 @@ class Suite:
 
     def _on_command(self, message: ArmatureCommand) -> None:
         if self.observed.recording:
-            self.observed.commands.append((time.monotonic(), stamp_s(message.header),
+            self.observed.commands.append((time.monotonic(), stamp_s(message.header.stamp),
                                            message.voltage))
 
     def _on_contact(self, _raw: bytes) -> None:

@@ -10,7 +10,6 @@ import math
 import os
 import pathlib
 import sys
-import tempfile
 import threading
 import time
 
@@ -18,7 +17,9 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 if str(REPO / 'tests') not in sys.path:
     sys.path.insert(0, str(REPO / 'tests'))
 
-from support.processes import ManagedProcess, executable  # noqa: E402
+from gripper_common.stamps import stamp_s  # noqa: E402
+from gripper_common.transport import use_suite_transport  # noqa: E402
+from support.processes import Launcher, ManagedProcess  # noqa: E402,F401
 
 CLOCK_TICKS = os.sysconf('SC_CLK_TCK')
 PAGE_KB = os.sysconf('SC_PAGE_SIZE') // 1024
@@ -46,32 +47,12 @@ def setup_environment(domain_id: int) -> None:
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ['PYTHONUNBUFFERED'] = '1'
     os.environ.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
+    use_suite_transport()
     prefix = str(pathlib.Path(sys.executable).parents[1])
     paths = [p for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
     if prefix not in paths:
         os.environ['AMENT_PREFIX_PATH'] = os.pathsep.join([prefix, *paths])
 
-
-class Launcher:
-    """``launch(name, *args, label=..., env=..., script=False)`` like the tests' fixture, with
-    unique log names; ``stop_all()`` stops everything it started, newest first."""
-
-    def __init__(self, log_dir: pathlib.Path | None = None) -> None:
-        self.log_dir = log_dir or pathlib.Path(tempfile.mkdtemp(prefix='gripper-bench-'))
-        self.processes: list[ManagedProcess] = []
-
-    def __call__(self, name: str, *args: str, label: str | None = None,
-                 env: dict[str, str] | None = None, script: bool = False) -> ManagedProcess:
-        label = f'{label or pathlib.Path(name).stem}-{len(self.processes)}'
-        argv = [sys.executable, name, *args] if script else [executable(name), *args]
-        process = ManagedProcess(label, argv, env=env, log_dir=self.log_dir)
-        self.processes.append(process)
-        return process
-
-    def stop_all(self) -> None:
-        for process in reversed(self.processes):
-            process.stop()
-        self.processes.clear()
 
 
 class RecordingLauncher:
@@ -120,10 +101,6 @@ def slope_per_minute(times_s, values) -> float:
     return 60.0 * cov / var
 
 
-def stamp_s(header) -> float:
-    return header.stamp.sec + 1e-9 * header.stamp.nanosec
-
-
 class SensorStats:
     """Subscriber callback for ``sensors``: keeps (arrival wall time, stamp, sequence, voltage,
     fault) of every message while ``recording``; ``summary()`` turns them into figures."""
@@ -141,7 +118,7 @@ class SensorStats:
         self.first_seen.set()
         self.last_opening = message.opening
         if self.recording:
-            self.rows.append((arrival, stamp_s(message.header), message.sequence,
+            self.rows.append((arrival, stamp_s(message.header.stamp), message.sequence,
                               message.armature_voltage, message.fault))
             self.opening_min = min(self.opening_min, message.opening)
             self.opening_max = max(self.opening_max, message.opening)

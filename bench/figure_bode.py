@@ -6,7 +6,7 @@ of zero mean (a cosine, so the opening swings about mid-stroke) drives the defau
 is fitted by least squares with a sine and cosine at the drive frequency plus an offset and a
 drift, and the amplitude ratio is the simulated magnitude. Prints the table and writes a PNG.
 
-    PYTHONPATH=gripper_driver:gripper_estimation:gripper_sim .venv/bin/python \
+    (after make setup) .venv/bin/python \
         bench/figure_bode.py --out out/figures/bode.png
 """
 from __future__ import annotations
@@ -21,7 +21,7 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from gripper_driver.description import GripperDescription  # noqa: E402
+from gripper_description.description import GripperDescription  # noqa: E402
 from gripper_sim.scenario import load_scenario  # noqa: E402
 from gripper_sim.simulator import Simulator  # noqa: E402
 

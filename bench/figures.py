@@ -1,6 +1,6 @@
 """The report's figures, reproduced on the simulator (matplotlib, Agg); prints the numbers.
 
-    PYTHONPATH=gripper_driver:gripper_estimation:gripper_sim:gripper_control:bench \
+    (after make setup)
         .venv/bin/python bench/figures.py --out out/figures [--quick]
 
 Writes into ``--out``:
@@ -45,19 +45,19 @@ import bench_force  # noqa: E402
 import bench_positioning  # noqa: E402
 import figure_bode  # noqa: E402
 
-from gripper_control.closed_loop import ClosedLoop  # noqa: E402
 from gripper_control.controller import GripperController  # noqa: E402
 from gripper_control.time_optimal import (  # noqa: E402
     PlantModel,
     constant_voltage_state,
     minimum_time_s,
 )
-from gripper_driver.description import GripperDescription  # noqa: E402
+from gripper_description.description import GripperDescription  # noqa: E402
 from gripper_estimation.estimator import ContactEstimator, ContactEstimatorConfig  # noqa: E402
 from gripper_estimation.inverse import FaceExtent  # noqa: E402
 from gripper_sim.scenario import ObjectSpec, Scenario  # noqa: E402
 from gripper_sim.sensors import SensorConfig  # noqa: E402
 from gripper_sim.simulator import Simulator  # noqa: E402
+from support.closed_loop import ClosedLoop  # noqa: E402
 
 MOVES_M = (0.005, 0.01, 0.02, 0.05, 0.07)
 FORCE_TARGETS_N = (5.0, 12.0, 25.0)

@@ -10,11 +10,12 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>lifecycle_msgs</exec_depend>
   <exec_depend>gripper_msgs</exec_depend>
+  <exec_depend>gripper_description</exec_depend>
+  <exec_depend>gripper_common</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-serial</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

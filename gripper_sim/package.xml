@@ -7,6 +7,7 @@
   <maintainer email="gripper@example.org">Gripper suite developers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>gripper_description</exec_depend>
   <exec_depend>gripper_driver</exec_depend>
   <exec_depend>gripper_estimation</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

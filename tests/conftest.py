@@ -7,12 +7,11 @@ their logs are attached to the report of a failing test.
 from __future__ import annotations
 
 import pathlib
-import sys
 
 import pytest
 
 from support.domain import isolate_session
-from support.processes import ManagedProcess, executable, stop_leftovers
+from support.processes import Launcher, stop_leftovers
 
 DOMAIN_ID = isolate_session()
 
@@ -90,18 +89,7 @@ def safety_monitor(request: pytest.FixtureRequest):
 @pytest.fixture
 def launch(request: pytest.FixtureRequest, tmp_path: pathlib.Path):
     """Start an installed executable: ``launch('driver', '--ros-args', ...)`` -> ManagedProcess."""
-    processes: list[ManagedProcess] = []
-    request.node.gripper_processes = processes
-
-    def start(name: str, *args: str, label: str | None = None,
-              env: dict[str, str] | None = None, script: bool = False) -> ManagedProcess:
-        """``script=True``: ``name`` is a Python file run with the venv's interpreter."""
-        label = label or f'{pathlib.Path(name).stem}-{len(processes)}'
-        argv = [sys.executable, name, *args] if script else [executable(name), *args]
-        process = ManagedProcess(label, argv, env=env, log_dir=tmp_path)
-        processes.append(process)
-        return process
-
-    yield start
-    for process in reversed(processes):
-        process.stop()
+    launcher = Launcher(tmp_path)
+    request.node.gripper_processes = launcher.processes
+    yield launcher
+    launcher.stop_all()

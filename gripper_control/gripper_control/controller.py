@@ -19,19 +19,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gripper_common.reasons import coded
 from gripper_control.modes import (
     ControllerConfig,
+    Fault,
     ForceIntent,
     Mode,
     OpeningIntent,
+    Refusal,
     Reply,
     validate_force_intent,
     validate_opening_intent,
 )
 from gripper_control.supervisor import Estimate, GoalStatus, Supervisor
 from gripper_control.time_optimal import PlantModel, VoltageRamp
+from gripper_description.description import GripperDescription
 from gripper_driver.calibration import CalibratedSample
-from gripper_driver.description import GripperDescription
 from gripper_estimation.beam import BeamSections, finger_holding_forces_n
 from gripper_estimation.tare import ZeroTracker
 
@@ -55,17 +58,33 @@ class Measurement:
     fault_reason: str = ''
 
 
+def measurement_from_strain(sections: BeamSections, strain, *, stamp_s: float,
+                            opening_m: float, opening_rate_m_per_s: float = 0.0,
+                            armature_voltage_v: float | None = None,
+                            sequence: int | None = None, fault: bool = False,
+                            fault_reason: str = '') -> Measurement:
+    """A :class:`Measurement` from the eight gauges' strains and the rest of a sample: the
+    suite's one conversion (the node's SensorReadings, the tests' calibrated samples). The
+    fingers' forces are F_z of eq. 4.45 (:func:`gripper_estimation.beam.finger_holding_forces_n`,
+    the one definition)."""
+    forces = finger_holding_forces_n(sections, strain)
+    return Measurement(stamp_s=stamp_s, opening_m=opening_m,
+                       finger_forces_n=(float(forces[0]), float(forces[1])),
+                       opening_rate_m_per_s=opening_rate_m_per_s,
+                       armature_voltage_v=armature_voltage_v, sequence=sequence, fault=fault,
+                       fault_reason=fault_reason)
+
+
 def measurement_from_sample(sample: CalibratedSample, sections: BeamSections, *,
                             opening_rate_m_per_s: float = 0.0, fault: bool = False,
                             fault_reason: str = '') -> Measurement:
-    """A :class:`Measurement` from a calibrated sample; the forces come from eq. 4.45
-    (:func:`gripper_estimation.beam.finger_holding_forces_n`, the one definition)."""
-    forces = finger_holding_forces_n(sections, sample.strain)
-    return Measurement(stamp_s=sample.raw.stamp_s, opening_m=sample.opening_m,
-                       finger_forces_n=(float(forces[0]), float(forces[1])),
-                       opening_rate_m_per_s=opening_rate_m_per_s,
-                       armature_voltage_v=sample.raw.armature_voltage_v,
-                       sequence=sample.raw.sequence, fault=fault, fault_reason=fault_reason)
+    """A :class:`Measurement` from a calibrated sample (:func:`measurement_from_strain`)."""
+    return measurement_from_strain(sections, sample.strain, stamp_s=sample.raw.stamp_s,
+                                   opening_m=sample.opening_m,
+                                   opening_rate_m_per_s=opening_rate_m_per_s,
+                                   armature_voltage_v=sample.raw.armature_voltage_v,
+                                   sequence=sample.raw.sequence, fault=fault,
+                                   fault_reason=fault_reason)
 
 
 def holding_force_n(finger_forces_n) -> float:
@@ -223,9 +242,10 @@ class GripperController:
 
     def _refuse_in_fault(self) -> Reply | None:
         if self.supervisor.mode == Mode.FAULT:
-            return Reply(False, f'refused: the controller is in FAULT ({self.supervisor.detail}); '
-                                'commands are accepted again once fresh, fault-free sensor '
-                                f'data has arrived for {self.config.fault_recovery_s:g} s')
+            return Reply.refused(Refusal.IN_FAULT,
+                                 f'the controller is in FAULT ({self.supervisor.detail}); '
+                                 'commands are accepted again once fresh, fault-free sensor '
+                                 f'data has arrived for {self.config.fault_recovery_s:g} s')
         return None
 
     def set_opening(self, opening_m: float) -> Reply:
@@ -233,12 +253,12 @@ class GripperController:
         refused = self._refuse_in_fault()
         if refused:
             return refused
-        intent, reason = validate_opening_intent(opening_m, None, self.description.stroke,
-                                                 self.config)
-        if reason:
-            return Reply(False, reason)
+        intent, refusal = validate_opening_intent(opening_m, None, self.description.stroke,
+                                                  self.config)
+        if refusal:
+            return refusal
         self.supervisor.accept_opening(intent)
-        return Reply(True, f'moving to {intent.opening_m:.4f} m')
+        return Reply.accepted(f'moving to {intent.opening_m:.4f} m')
 
     def command_gripper(self, opening_m: float, max_force_n: float = 0.0) -> Reply:
         """GripperCommand goal: move to the opening; on contact hold at most max_force
@@ -246,13 +266,13 @@ class GripperController:
         refused = self._refuse_in_fault()
         if refused:
             return refused
-        intent, reason = validate_opening_intent(opening_m, max_force_n,
-                                                 self.description.stroke, self.config)
-        if reason:
-            return Reply(False, reason)
+        intent, refusal = validate_opening_intent(opening_m, max_force_n,
+                                                  self.description.stroke, self.config)
+        if refusal:
+            return refusal
         self.supervisor.accept_opening(intent, goal=True)
-        return Reply(True, f'moving to {intent.opening_m:.4f} m, holding at most '
-                           f'{intent.max_force_n:.2f} N on contact')
+        return Reply.accepted(f'moving to {intent.opening_m:.4f} m, holding at most '
+                              f'{intent.max_force_n:.2f} N on contact')
 
     def set_force(self, force_n: float | None = None, level: int | str | None = None,
                   expected_width_m: float | None = None) -> Reply:
@@ -260,14 +280,14 @@ class GripperController:
         refused = self._refuse_in_fault()
         if refused:
             return refused
-        intent, reason = validate_force_intent(force_n, level, expected_width_m,
-                                               self.description.stroke, self.config)
-        if reason:
-            return Reply(False, reason)
+        intent, refusal = validate_force_intent(force_n, level, expected_width_m,
+                                                self.description.stroke, self.config)
+        if refusal:
+            return refusal
         self.supervisor.accept_force(intent)
         width = ('unknown width' if intent.expected_width_m is None
                  else f'expected width {intent.expected_width_m:.4f} m')
-        return Reply(True, f'grasping with {intent.force_n:.2f} N ({width})')
+        return Reply.accepted(f'grasping with {intent.force_n:.2f} N ({width})')
 
     def stop(self) -> Reply:
         """Stop moving and hold with zero voltage (the self-locking screw keeps the force)."""
@@ -275,7 +295,7 @@ class GripperController:
         if refused:
             return refused
         self.supervisor.stop()
-        return Reply(True, 'stopped: holding with 0 V')
+        return Reply.accepted('stopped: holding with 0 V')
 
     def goal_status(self) -> GoalStatus | None:
         return self.supervisor.goal_status()
@@ -360,18 +380,23 @@ class GripperController:
         return True
 
     def _fault_reason(self, m: Measurement | None, age_s: float) -> str | None:
+        """The FAULT detail for this sample, ``"<Fault code>: <text>"``, or None if healthy."""
         limit = self.config.stale_timeout_s
         if m is None:
-            return 'no sensor data yet' if self.time_s > limit else None
+            if self.time_s <= limit:
+                return None
+            return coded(Fault.NO_SENSOR_DATA, f'no sensor data yet (limit {limit:g} s)')
         if age_s > limit:
-            return f'stale sensor data: no new sample for {age_s:.3f} s (limit {limit:g} s)'
+            return coded(Fault.STALE_DATA,
+                         f'no new sample for {age_s:.3f} s (limit {limit:g} s)')
         if m.fault:
-            return f'sensor fault: {m.fault_reason or "reported by the driver"}'
+            return coded(Fault.SENSOR_FAULT, m.fault_reason or 'reported by the driver')
         values = (m.opening_m, *m.finger_forces_n, m.opening_rate_m_per_s,
                   0.0 if m.armature_voltage_v is None else m.armature_voltage_v)
         if not all(math.isfinite(value) for value in values):
-            return (f'invalid measurement: opening {m.opening_m}, forces {m.finger_forces_n}, '
-                    f'rate {m.opening_rate_m_per_s}, voltage {m.armature_voltage_v}')
+            return coded(Fault.INVALID_MEASUREMENT,
+                         f'opening {m.opening_m}, forces {m.finger_forces_n}, rate '
+                         f'{m.opening_rate_m_per_s}, voltage {m.armature_voltage_v}')
         return None
 
     def _track_force_zero(self, m: Measurement, estimate: Estimate) -> None:

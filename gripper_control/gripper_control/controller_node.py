@@ -4,7 +4,7 @@ A thin node over :class:`gripper_control.controller.GripperController` (STYLE: t
 the state). Service and action callbacks validate and record an intent and answer at once;
 the loop steps the core with the latest sensor sample - on every sample by default (least
 latency: at 8.9 mm/s each millisecond of delay is 9 um of travel), or on a timer at
-``control_rate_hz`` - and publishes ``cmd/armature_voltage`` and ``state``.
+``control_rate_hz`` - and publishes ``cmd/armature_voltage``, ``state`` and ``joint_states``.
 
 - services ``set_opening`` (SetOpening), ``set_force`` (SetForce), ``stop`` (Trigger);
 - action ``gripper_command`` (GripperCommand): feedback at ``feedback_rate_hz``; a newer goal,
@@ -12,11 +12,14 @@ latency: at 8.9 mm/s each millisecond of delay is 9 um of travel), or on a timer
 - one single-threaded executor: callbacks never run concurrently (the action's execute is a
   coroutine that awaits between feedbacks), so the core needs no lock;
 - the holding force is eq. 4.45 on the sensor strains (gripper_estimation.beam, the one
-  definition); ``contact`` from the estimator is only watched, for diagnostics.
+  definition); ``contact`` from the estimator is only watched, for diagnostics;
+- ``joint_states`` (sensor_msgs/JointState, sensor-data QoS), one per step, stamped with the
+  sample it stepped on: position = opening (m), velocity = opening rate (m/s), effort =
+  holding force (N). The controller publishes it, as ros2_control's joint state broadcaster
+  does: it is the node that has the force without depending on the estimator.
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 import sys
 import time
@@ -24,19 +27,29 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
 from rclpy.task import Future
+from rclpy.time import Time
+from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
-from gripper_control.controller import GripperController, Measurement
-from gripper_control.force_control import ForceControlConfig
-from gripper_control.modes import ControllerConfig, Mode, validate_opening_intent
-from gripper_control.time_optimal import PositioningConfig
-from gripper_driver.description import ParameterSpec
-from gripper_driver.diagnostics import publish_status
-from gripper_driver.node_runner import run_node
-from gripper_driver.parameters import DeclaredParameters, ParameterError
-from gripper_driver.qos import COMMAND_QOS, LATEST_SAMPLE_QOS
-from gripper_estimation.beam import BeamSections, finger_holding_forces_n
+from gripper_common.diagnostics import publish_status
+from gripper_common.node_runner import run_node
+from gripper_common.parameters import DeclaredParameters, ParameterError
+from gripper_common.qos import COMMAND_QOS, LATEST_SAMPLE_QOS
+from gripper_common.rates import RateWindow
+from gripper_common.stamps import header_stamp_s
+from gripper_control.controller import GripperController, Measurement, measurement_from_strain
+from gripper_control.modes import (
+    Mode,
+    Refusal,
+    Reply,
+    controller_config,
+    controller_parameter_specs,
+    validate_opening_intent,
+)
+from gripper_description.description import ParameterSpec
+from gripper_estimation.beam import BeamSections
 from gripper_msgs.action import GripperCommand
 from gripper_msgs.msg import ArmatureCommand, ContactEstimate, GripperState, SensorReadings
 from gripper_msgs.srv import SetForce, SetOpening
@@ -52,63 +65,17 @@ NODE_PARAMETERS = [
                   'clock (stale or future) counts as a sensor fault, s', 0.01, 3600.0),
     ParameterSpec('contact_max_age_s', 1.0, 'the estimator counts as absent when its last '
                   'contact estimate is older than this, s', 0.05, 60.0),
+    ParameterSpec('joint_name', 'gripper_opening', 'name of the opening joint in joint_states'),
+    ParameterSpec('frame_id', 'gripper', 'frame of joint_states'),
 ]
-# Documented ranges for the settings a user is most likely to change; the remaining fields of
-# the configuration dataclasses are declared with a generic range (see their docstrings).
-KNOWN_RANGES = {
-    'max_force_n': (0.1, 400.0, 'largest holding force a request may ask for, N'),
-    'low_force_n': (0.1, 400.0, 'force of level LOW, N'),
-    'medium_force_n': (0.1, 400.0, 'force of level MEDIUM, N'),
-    'high_force_n': (0.1, 400.0, 'force of level HIGH, N'),
-    'contact_force_threshold_n': (0.1, 400.0, 'an unexpected contact force above this stops '
-                                  'a move (STOPPED_ON_CONTACT), N'),
-    'search_speed_m_per_s': (1.0e-5, 0.01, 'closing speed of set_force without an expected '
-                             'width, m/s'),
-    'hold_band_n': (0.05, 5.0, 'half-width of the HOLDING band at small targets, N'),
-    'hold_band_fraction': (0.005, 0.2, 'half-width of the HOLDING band as a share of the '
-                           'target force'),
-    'settle_s': (0.0, 5.0, 'zero-voltage wait after each force-loop stop before the held '
-                 'force is judged, s'),
-    'max_regrasps': (0.0, 10.0, 're-grasps a force request may make before it holds and '
-                     'reports'),
-}
-
-
-def config_specs(config_class, prefix: str = '') -> list[ParameterSpec]:
-    """ParameterSpecs for the scalar fields of a configuration dataclass (its defaults)."""
-    specs = []
-    for field in dataclasses.fields(config_class):
-        default = field.default
-        if default is dataclasses.MISSING:
-            continue
-        name = f'{prefix}{field.name}'
-        if isinstance(default, bool):
-            specs.append(ParameterSpec(name, default, f'{config_class.__name__}.{field.name}',
-                                       read_only=True))
-            continue
-        low, high, text = KNOWN_RANGES.get(
-            field.name, (0.0, 1.0e6, f'{config_class.__name__}.{field.name} (see its docstring)'))
-        specs.append(ParameterSpec(name, float(default), text, low, high, read_only=True))
-    return specs
-
-
-def controller_config(values: dict) -> ControllerConfig:
-    """Build the controller's configuration from declared parameter values."""
-    def section(config_class, prefix: str):
-        return config_class(**{f.name: values[f'{prefix}{f.name}']
-                               for f in dataclasses.fields(config_class)
-                               if f'{prefix}{f.name}' in values})
-    return dataclasses.replace(section(ControllerConfig, ''),
-                               positioning=section(PositioningConfig, 'positioning.'),
-                               force=section(ForceControlConfig, 'force.'))
+# The controller's configuration (gripper_control.modes.ControllerConfig and its sections)
+# declares its own parameters: each field's range and description are written beside it.
 
 
 class ControllerNode(Node):
     def __init__(self) -> None:
         super().__init__('gripper_controller')
-        specs = (NODE_PARAMETERS + config_specs(ControllerConfig)
-                 + config_specs(PositioningConfig, 'positioning.')
-                 + config_specs(ForceControlConfig, 'force.'))
+        specs = NODE_PARAMETERS + controller_parameter_specs()
         self.parameters = DeclaredParameters(self, specs)
         self.description = self.parameters.description()
         try:
@@ -123,15 +90,15 @@ class ControllerNode(Node):
         self._last_mode: Mode | None = None
         self._contact_s: float | None = None
         self._goal_handle = None
-        self._steps = 0
+        self._rates = RateWindow('steps')
         self._stamps_out_of_order = 0
         self._stamps_stale = 0
-        self._window_start_s = time.monotonic()
-        self._achieved_rate_hz = 0.0
 
         self.voltage_pub = self.create_publisher(ArmatureCommand, 'cmd/armature_voltage',
                                                  COMMAND_QOS)
         self.state_pub = self.create_publisher(GripperState, 'state', 10)
+        self.joint_pub = self.create_publisher(JointState, 'joint_states',
+                                               qos_profile_sensor_data)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._on_sample_step = self.parameters['control_rate_hz'] == 0.0
         self.create_subscription(SensorReadings, 'sensors', self._on_sensors,
@@ -156,7 +123,7 @@ class ControllerNode(Node):
         strain = list(message.strain)
         if len(strain) != 8:
             return
-        stamp_s = message.header.stamp.sec + 1e-9 * message.header.stamp.nanosec
+        stamp_s = header_stamp_s(message)
         if self._latest is not None and stamp_s < self._latest.stamp_s:
             self._stamps_out_of_order += 1   # older than what the loop has: dropped
             return
@@ -165,10 +132,8 @@ class ControllerNode(Node):
         if abs(age_s) > self.parameters['stamp_max_age_s']:
             self._stamps_stale += 1
             fault, fault_reason = True, f'sample stamps {age_s:+.3f} s off this node\'s clock'
-        forces = finger_holding_forces_n(self.sections, strain)
-        self._latest = Measurement(
-            stamp_s=stamp_s, opening_m=message.opening,
-            finger_forces_n=(float(forces[0]), float(forces[1])),
+        self._latest = measurement_from_strain(
+            self.sections, strain, stamp_s=stamp_s, opening_m=message.opening,
             opening_rate_m_per_s=message.opening_rate,
             armature_voltage_v=message.armature_voltage, sequence=message.sequence,
             fault=fault, fault_reason=fault_reason)
@@ -178,7 +143,9 @@ class ControllerNode(Node):
     def _on_contact(self, message: ContactEstimate) -> None:
         self._contact_s = time.monotonic()
 
-    def _reply(self, response, reply):
+    def _reply(self, response, reply: Reply):
+        """Fill a SetOpening/SetForce/Trigger response; a refusal's message is
+        ``"<code>: <text>"`` (gripper_control.modes.refusal_code reads the code)."""
         response.success, response.message = reply.success, reply.message
         if not reply.success:
             self.get_logger().warn(reply.message)
@@ -187,8 +154,9 @@ class ControllerNode(Node):
     def _intent(self, response, accept):
         """Apply an intent; an accepted one preempts the active goal."""
         if self._latest is None:
-            response.success = False
-            response.message = 'refused: no sensor data yet (is the driver running?)'
+            refusal = Reply.refused(Refusal.NO_SENSOR_DATA,
+                                    'no sensor data yet (is the driver running?)')
+            response.success, response.message = refusal.success, refusal.message
             return response
         reply = accept()
         if reply.success:
@@ -209,14 +177,14 @@ class ControllerNode(Node):
 
     # action ----------------------------------------------------------------------------
     def _on_goal(self, goal) -> GoalResponse:
-        _, reason = validate_opening_intent(goal.opening, goal.max_force,
-                                            self.description.stroke, self.core.config)
-        if reason is None and self._latest is None:
-            reason = 'no sensor data yet'
-        if reason is None and self.core.state.mode == Mode.FAULT:
-            reason = 'the controller is in FAULT'
-        if reason:
-            self.get_logger().warn(f'gripper_command goal rejected: {reason}')
+        _, refusal = validate_opening_intent(goal.opening, goal.max_force,
+                                             self.description.stroke, self.core.config)
+        if refusal is None and self._latest is None:
+            refusal = Reply.refused(Refusal.NO_SENSOR_DATA, 'no sensor data yet')
+        if refusal is None and self.core.state.mode == Mode.FAULT:
+            refusal = Reply.refused(Refusal.IN_FAULT, 'the controller is in FAULT')
+        if refusal:
+            self.get_logger().warn(f'gripper_command goal rejected: {refusal.message}')
             return GoalResponse.REJECT
         return GoalResponse.ACCEPT
 
@@ -287,8 +255,10 @@ class ControllerNode(Node):
         command = ArmatureCommand(voltage=float(result.voltage_v))
         command.header.stamp = self.get_clock().now().to_msg()
         self.voltage_pub.publish(command)
-        self._steps += 1
+        self._rates.count('steps')
         state = result.state
+        if self._latest is not None:
+            self._publish_joint_state(state, self._latest.stamp_s)
         if state.mode != self._last_mode or \
                 now_s - self._last_state_s >= 1.0 / self.parameters['state_rate_hz']:
             if state.mode != self._last_mode:
@@ -296,6 +266,15 @@ class ControllerNode(Node):
             self._last_mode = state.mode
             self._last_state_s = now_s
             self._publish_state(state)
+
+    def _publish_joint_state(self, state, stamp_s: float) -> None:
+        message = JointState(name=[self.parameters['joint_name']], position=[state.opening_m],
+                             velocity=[state.opening_rate_m_per_s])
+        if math.isfinite(state.holding_force_n):
+            message.effort = [state.holding_force_n]
+        message.header.frame_id = self.parameters['frame_id']
+        message.header.stamp = Time(nanoseconds=int(stamp_s * 1e9)).to_msg()
+        self.joint_pub.publish(message)
 
     def _publish_state(self, state) -> None:
         message = GripperState(
@@ -309,8 +288,7 @@ class ControllerNode(Node):
 
     def _publish_diagnostics(self) -> None:
         now_s = time.monotonic()
-        self._achieved_rate_hz = self._steps / max(now_s - self._window_start_s, 1e-9)
-        self._steps, self._window_start_s = 0, now_s
+        achieved_rate_hz = self._rates.rates_hz()['steps']
         state = self.core.state
         estimator_age = None if self._contact_s is None else now_s - self._contact_s
         estimator_ok = estimator_age is not None and \
@@ -324,7 +302,7 @@ class ControllerNode(Node):
         else:
             status.level, status.message = DiagnosticStatus.OK, Mode(state.mode).name
         values = {'mode': Mode(state.mode).name, 'detail': state.detail,
-                  'control_rate_hz_achieved': round(self._achieved_rate_hz, 1),
+                  'control_rate_hz_achieved': round(achieved_rate_hz, 1),
                   'voltage_v': round(state.voltage_v, 3),
                   'estimator_age_s': 'never' if estimator_age is None else round(estimator_age, 3),
                   'stamps_out_of_order': f'{self._stamps_out_of_order} samples with out-of-order '

@@ -35,6 +35,8 @@ import collections
 import enum
 from dataclasses import dataclass
 
+from gripper_control.config_fields import flag, param
+
 
 class Phase(enum.Enum):
     CLOSING = 'closing'
@@ -44,45 +46,37 @@ class Phase(enum.Enum):
 
 @dataclass(frozen=True)
 class ForceControlConfig:
-    """Tuning of :class:`ForceRegulator`; each field: default, meaning.
+    """Tuning of :class:`ForceRegulator`: each field's default, range and description (ROS
+    parameters ``force.*``); why the numbers: docs/controller-parameters.md."""
 
-    dead_band_n = 0.12, dead_band_fraction = 0.012: half-width of the CLOSING stop band,
-        max(dead_band_n, fraction * F*).
-    stop_margin_fraction = 0.5: CLOSING stops this share of the dead band short of F*.
-    stop_lead_s = 0.015, slope_window_s = 0.08: the stop test uses the force predicted
-        ``stop_lead_s`` ahead from its rise over the last ``slope_window_s`` of samples.
-    stop_average_s = 0.03: the stop test reads the force averaged with this time constant
-        (and leads it by as much more).
-    hold_band_n = 0.3, hold_band_fraction = 0.03: half-width of the hold band (HOLDING),
-        max(hold_band_n, fraction * F*): 0.3 N at 5 N, 0.36 N at 12 N, 0.75 N at 25 N, the
-        grasp goal. HOLDING is entered inside it and left when the average leaves it; after
-        a stop, a force more than half the band short of F* is closed again (closing is
-        cheap and precise), so a hold starts near F* and the gauges' error stays inside.
-    settle_s = 0.6: 0 V after each stop before the force is judged (4 time constants of the
-        gauges' 0.15 s slow release).
-    hold_average_s = 0.3: time constant of the averaged force that is judged.
-    integral_gain_per_s = 3: kappa of dF_d/dt = kappa (F* - F).
-    max_drive_rate_n_per_s = 30: cap on dF_d/dt.
-    release_enabled = True: a force outside the band that closing cannot correct (above it,
-        or below it with the backlash side unknown) is re-grasped; off, it is held and
-        reported.
-    max_regrasps = 2: re-grasps per force request; then the force is held and reported.
-    """
-
-    dead_band_n: float = 0.12
-    dead_band_fraction: float = 0.012
-    stop_margin_fraction: float = 0.5
-    stop_lead_s: float = 0.015
-    slope_window_s: float = 0.08
-    stop_average_s: float = 0.03
-    hold_band_n: float = 0.3
-    hold_band_fraction: float = 0.03
-    settle_s: float = 0.6
-    hold_average_s: float = 0.3
-    integral_gain_per_s: float = 3.0
-    max_drive_rate_n_per_s: float = 30.0
-    release_enabled: bool = True
-    max_regrasps: int = 2
+    dead_band_n: float = param(0.12, 0.0, 5.0, 'half-width of the CLOSING stop band at small '
+                               'targets, max(dead_band_n, dead_band_fraction F*), N')
+    dead_band_fraction: float = param(0.012, 0.0, 0.2, 'half-width of the CLOSING stop band as '
+                                      'a share of the target force F*')
+    stop_margin_fraction: float = param(0.5, 0.0, 1.0, 'CLOSING stops this share of the dead '
+                                        'band short of F*')
+    stop_lead_s: float = param(0.015, 0.0, 0.5, 'the stop test uses the force predicted this far '
+                               'ahead from its rise over slope_window_s, s')
+    slope_window_s: float = param(0.08, 0.004, 1.0, 'window of samples over which the force\'s '
+                                  'rise is measured for the stop test, s')
+    stop_average_s: float = param(0.03, 0.0, 1.0, 'time constant of the force average the stop '
+                                  'test reads (and leads by as much more), s')
+    hold_band_n: float = param(0.3, 0.05, 5.0, 'half-width of the HOLDING band at small targets, '
+                               'max(hold_band_n, hold_band_fraction F*), N')
+    hold_band_fraction: float = param(0.03, 0.005, 0.2, 'half-width of the HOLDING band as a '
+                                      'share of the target force F*')
+    settle_s: float = param(0.6, 0.0, 5.0, 'zero-voltage wait after each force-loop stop before '
+                            'the held force is judged, s')
+    hold_average_s: float = param(0.3, 0.0, 5.0, 'time constant of the averaged force that is '
+                                  'judged, s')
+    integral_gain_per_s: float = param(3.0, 0.01, 100.0, 'kappa of the drive\'s integral law '
+                                       'dF_d/dt = kappa (F* - F), 1/s')
+    max_drive_rate_n_per_s: float = param(30.0, 0.1, 1000.0, 'cap on the drive\'s rise '
+                                          'dF_d/dt, N/s')
+    release_enabled: bool = flag(True, 'a force outside the band that closing cannot correct is '
+                                 're-grasped; false: held and reported')
+    max_regrasps: int = param(2, 0, 10, 're-grasps a force request may make before it holds and '
+                              'reports')
 
 
 @dataclass(frozen=True)

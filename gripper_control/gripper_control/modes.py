@@ -1,18 +1,23 @@
 """Modes, configuration, intents and their validation for the hybrid controller (SPEC §4-5).
 
 ROS-free. An intent (set_opening, set_force, stop, a GripperCommand goal) is checked here and
-either accepted as an immutable record or refused with a reason a person can act on; the
-control loop (:mod:`gripper_control.supervisor`) reads the latest accepted intent.
+either accepted as an immutable record or refused with a :class:`Refusal` code and a reason a
+person can act on, sent as ``"<code>: <text>"`` (:func:`refusal_code` reads the code back); the
+control loop (:mod:`gripper_control.supervisor`) reads the latest accepted intent. FAULT details
+start with a :class:`Fault` code the same way.
 """
 from __future__ import annotations
 
+import enum
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from enum import IntEnum
 
+from gripper_common.reasons import coded, parse_coded
+from gripper_control.config_fields import param, parameter_specs
 from gripper_control.force_control import ForceControlConfig
 from gripper_control.time_optimal import PositioningConfig
-from gripper_driver.description import StrokeParams
+from gripper_description.description import ParameterSpec, StrokeParams
 from gripper_estimation.tare import TareConfig
 
 
@@ -35,96 +40,66 @@ LEVEL_NAMES = {'custom': LEVEL_CUSTOM, 'low': LEVEL_LOW, 'medium': LEVEL_MEDIUM,
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """Settings of the hybrid controller, with their defaults.
+    """Settings of the hybrid controller: each field's default, range and one-line description
+    (the controller node's ROS parameters, :mod:`gripper_control.config_fields`). The measured
+    incidents and derivations behind the numbers: docs/controller-parameters.md."""
 
-    Forces (N):
-      max_force_n = 40: largest holding force an intent may ask for.
-      low_force_n, medium_force_n, high_force_n = 5, 12, 25: the report's operator levels.
-      contact_force_threshold_n = 3: an unexpected contact during positioning (largest finger
-        force, one raw sample) stops the move; above the 1 N a loose object needs to slide
-        and 6.8 sigma of the 0.44 N per-sample noise of eq. 4.45.
-      approach_contact_threshold_n = 2: contact detection while approaching (raw sample), at
-        most half the target force.
-    Approach (m, m/s):
-      approach_gap_m = 3.1e-3: with an expected width, travel time-optimally to width + gap.
-        The gap is what the fingers can cover when the controller stalls at full speed and
-        only a watchdog stops them: 8.86 mm/s x 0.25 s (the board's watchdog, the later of it
-        and the driver's 0.2 s command timeout) + the 0.81 mm coast at 0 V (v / c2, eq. 2.16:
-        a watchdog gives 0 V, not the braking -U) = 3.02 mm. A 1 kHz soak on a
-        loaded 2-core machine saw controller stalls of 190 ms; with a 1 mm gap one such stall
-        during the travel met the object at 4.3 mm/s (over 100 N on the closed-loop model).
-      approach_gain_per_s = 2: approach speed k (opening - expected width - margin) above
-        the contact speed, so the fingers slow down exponentially towards the expected face.
-        k T <= 0.5 for the 0.25 s a watchdog may take to stop a stalled controller: in such a
-        stall the fingers cover at most half the remaining distance. With k = 4 (k T = 1) the
-        closed loop with 0-20 ms latency and stalls met a 1e6 N/m object at 2.4 mm/s (56 N
-        for a 12 N target); a 1 kHz soak on a loaded 2-core machine saw up to 300 N.
-      approach_margin_m = 0.06e-3: the slow-down aims this far short of the expected face, so
-        the fingers are at contact speed before they can touch despite the potentiometer's
-        +/-0.035 mm quantisation.
-      contact_speed_m_per_s = 0.05e-3, contact_speed_per_n_m_per_s = 0.004e-3: the speed
-        at which the fingers meet an object of known width, min(0.05 mm/s, 0.004 mm/s per N
-        of target): the impact adds about v sqrt(k M) (3 N at 0.02 mm/s on 5e6 N/m), so a
-        small target force needs a slower contact.
-      search_speed_m_per_s = 0.5e-3: the safe closing speed without an expected width.
-      contact_hold_off_s = 0.05: 0 V for this long after contact, then the force loop
-        resumes from the approach's drive.
-      free_travel_m = 1e-3: in the force loop, fingers that close this far past the opening
-        where contact was detected with less than half the target force did not touch (a
-        noise peak, a drifted zero) or lost the object: back to the approach, which meets it
-        at contact speed. Without it the loop's rising drive met the object at speed (a
-        2 ms force peak of 6 N at 44 mm held 115 N on a 30 mm object). An object of 1e6 N/m
-        reaches 12 N within 12 um, one of 1e4 N/m (the softest the simulator takes) 6 N
-        within 0.6 mm.
-      regrasp_voltage_v = 2, regrasp_max_gap_m = 2e-3, regrasp_timeout_s = 2: a re-grasp
-        (ForceRegulator) opens at this constant voltage (0.74 mm/s steady, never braking
-        towards the object) until the contact force reads below half the contact threshold,
-        then closes at contact speed; fingers still loaded after opening max_gap or after
-        the timeout stop there (stalled).
-    Supervision (s, m):
-      stall_window_s = 0.5, stall_progress_m = 0.1e-3: a move that makes less progress
-        than this over the window while driving is stalled (position, not noisy velocity).
-      move_timeout_factor = 2, move_timeout_margin_s = 1: a move times out after
-        factor * T* + margin.
-      grasp_timeout_s = 30: from set_force to holding.
-      stale_timeout_s = 0.5: no new sample for this long -> FAULT (250 samples at 500 Hz;
-        Python processes on a loaded 2-core machine see gaps of a few hundred ms; the driver
-        zeroes the motor on its own after 0.2 s without commands or sensor data).
-      fault_recovery_s = 0.5: healthy fresh data for this long leaves FAULT for IDLE.
-    Force zero (N):
-      force_zero: time constant 5 s, at most 0.1 N/s, after 0.5 s free: the fingers' force
-        zeros follow the gauges' drift (report §4.2) while no finger touches and no grasp is
-        under way, as the estimator's gauge zeros do (gripper_estimation.tare). The gauges
-        drift ~0.03 N/sqrt(s) per finger (0.76 N RMS after 10 min): untracked, the held force
-        is off by that much, and a zero 1-2 N high lets a noise peak pass for a contact far
-        from the object (a 1 kHz soak: "contact at 0.0444 m" on a 30 mm object; the force
-        loop then drove the fingers into it, 116 N).
-    """
-
-    max_force_n: float = 40.0
-    low_force_n: float = 5.0
-    medium_force_n: float = 12.0
-    high_force_n: float = 25.0
-    contact_force_threshold_n: float = 3.0
-    approach_contact_threshold_n: float = 2.0
-    approach_gap_m: float = 3.1e-3
-    approach_gain_per_s: float = 2.0
-    approach_margin_m: float = 0.06e-3
-    contact_speed_m_per_s: float = 0.05e-3
-    contact_speed_per_n_m_per_s: float = 0.004e-3
-    search_speed_m_per_s: float = 0.5e-3
-    contact_hold_off_s: float = 0.05
-    free_travel_m: float = 1e-3
-    regrasp_voltage_v: float = 2.0
-    regrasp_max_gap_m: float = 2e-3
-    regrasp_timeout_s: float = 2.0
-    stall_window_s: float = 0.5
-    stall_progress_m: float = 0.1e-3
-    move_timeout_factor: float = 2.0
-    move_timeout_margin_s: float = 1.0
-    grasp_timeout_s: float = 30.0
-    stale_timeout_s: float = 0.5
-    fault_recovery_s: float = 0.5
+    # Forces (docs/controller-parameters.md#forces).
+    max_force_n: float = param(40.0, 0.1, 400.0, 'largest holding force an intent may ask for, '
+                               'N')
+    low_force_n: float = param(5.0, 0.1, 400.0, 'force of SetForce level LOW, N')
+    medium_force_n: float = param(12.0, 0.1, 400.0, 'force of SetForce level MEDIUM, N')
+    high_force_n: float = param(25.0, 0.1, 400.0, 'force of SetForce level HIGH, N')
+    contact_force_threshold_n: float = param(
+        3.0, 0.1, 400.0, 'a contact force above this (largest finger, one sample) stops a '
+        'closing move (STOPPED_ON_CONTACT), N')
+    approach_contact_threshold_n: float = param(
+        2.0, 0.1, 400.0, 'contact detection while approaching (largest finger, one sample), at '
+        'most half the target force, N')
+    # Approach (docs/controller-parameters.md#approach).
+    approach_gap_m: float = param(3.1e-3, 0.0, 0.07, 'with an expected width, travel '
+                                  'time-optimally to that width plus this gap, m')
+    approach_gain_per_s: float = param(
+        2.0, 0.0, 50.0, 'approach speed k (opening - expected width - margin) above the '
+        'contact speed: the exponential slow-down, 1/s')
+    approach_margin_m: float = param(0.06e-3, 0.0, 5.0e-3, 'the slow-down aims this far short '
+                                     'of the expected face, m')
+    contact_speed_m_per_s: float = param(
+        0.05e-3, 1.0e-6, 0.01, 'largest speed at which the fingers meet an object of known '
+        'width, m/s')
+    contact_speed_per_n_m_per_s: float = param(
+        0.004e-3, 1.0e-7, 1.0e-3, 'contact speed per newton of target force (the smaller of '
+        'this and contact_speed_m_per_s applies), m/s per N')
+    search_speed_m_per_s: float = param(0.5e-3, 1.0e-5, 0.01, 'closing speed of set_force '
+                                        'without an expected width, m/s')
+    contact_hold_off_s: float = param(0.05, 0.0, 1.0, '0 V for this long after a contact, then '
+                                      'the force loop resumes from the approach\'s drive, s')
+    free_travel_m: float = param(
+        1e-3, 0.0, 0.07, 'fingers that close this far past the detected contact with under '
+        'half the target force go back to the approach, m')
+    # Re-grasp (docs/controller-parameters.md#re-grasp).
+    regrasp_voltage_v: float = param(2.0, 0.1, 24.0, 'constant opening voltage of a re-grasp '
+                                     'until the fingers are free, V')
+    regrasp_max_gap_m: float = param(2e-3, 0.0, 0.07, 'a re-grasp still loaded after opening '
+                                     'this far stops there (stalled), m')
+    regrasp_timeout_s: float = param(2.0, 0.01, 60.0, 'a re-grasp still loaded after this long '
+                                     'stops there (stalled), s')
+    # Supervision (docs/controller-parameters.md#supervision).
+    stall_window_s: float = param(0.5, 0.01, 10.0, 'a driven move with less than '
+                                  'stall_progress_m progress over this window is stalled, s')
+    stall_progress_m: float = param(0.1e-3, 0.0, 0.01, 'least progress over stall_window_s of '
+                                    'a move that is not stalled, m')
+    move_timeout_factor: float = param(2.0, 1.0, 100.0, 'a move times out after '
+                                       'move_timeout_factor T* + move_timeout_margin_s')
+    move_timeout_margin_s: float = param(1.0, 0.0, 60.0, 'margin added to the move timeout, s')
+    grasp_timeout_s: float = param(30.0, 0.1, 3600.0, 'longest time from set_force to '
+                                   'HOLDING, s')
+    stale_timeout_s: float = param(0.5, 0.01, 10.0, 'no new sample for this long -> FAULT '
+                                   '(stale_data), s')
+    fault_recovery_s: float = param(0.5, 0.0, 60.0, 'fresh, fault-free data for this long '
+                                    'leaves FAULT for IDLE, s')
+    # Sections: ROS parameters positioning.* and force.*; the force zero is not a parameter
+    # (docs/controller-parameters.md#force-zero).
     positioning: PositioningConfig = field(default_factory=PositioningConfig)
     force: ForceControlConfig = field(default_factory=ForceControlConfig)
     force_zero: TareConfig = field(default_factory=lambda: TareConfig(
@@ -175,99 +150,174 @@ class StopIntent:
 Intent = OpeningIntent | ForceIntent | StopIntent
 
 
+class Refusal(enum.StrEnum):
+    """Why an intent is refused: the code a refusal's message starts with (STYLE: reasons as
+    codes; the service responses carry it as ``"<code>: <text>"``, :func:`refusal_code`)."""
+
+    NOT_A_NUMBER = 'not_a_number'           # a value that is no number at all ('3 cm')
+    NOT_FINITE = 'not_finite'               # NaN or infinite
+    OUT_OF_STROKE = 'out_of_stroke'         # an opening or expected width outside the stroke
+    FORCE_OUT_OF_RANGE = 'force_out_of_range'   # a force or max_force outside (0, max_force_n]
+    BAD_LEVEL = 'bad_level'                 # a SetForce level that is none of 0-3
+    MISSING_FORCE = 'missing_force'         # a custom level without a force value
+    IN_FAULT = 'in_fault'                   # the controller is in FAULT
+    NO_SENSOR_DATA = 'no_sensor_data'       # the node has not received a sample yet
+
+
+class Fault(enum.StrEnum):
+    """Why the controller is in FAULT: the code its detail (GripperState.detail) starts with."""
+
+    NO_SENSOR_DATA = 'no_sensor_data'       # no sample ever, for longer than stale_timeout_s
+    STALE_DATA = 'stale_data'               # no new sample for stale_timeout_s
+    SENSOR_FAULT = 'sensor_fault'           # the sample is flagged faulty (driver, stamps)
+    INVALID_MEASUREMENT = 'invalid_measurement'     # a NaN or infinite value in the sample
+
+
+def refusal_code(message: str) -> str:
+    """The code a reply's message or a FAULT detail starts with (a :class:`Refusal` or
+    :class:`Fault` value), or '' when it starts with none (an accepted reply's message).
+
+    >>> refusal_code('out_of_stroke: opening 0.2 m is outside the stroke 0.0038-0.0744 m')
+    'out_of_stroke'
+    """
+    code, _ = parse_coded(message, Refusal, Fault)
+    return '' if code is None else code.value
+
+
 @dataclass(frozen=True)
 class Reply:
-    """Answer to an intent: accepted or refused, with a reason (STYLE: replies carry one)."""
+    """Answer to an intent: accepted, or refused with a code and a reason (STYLE: replies carry
+    one). A refusal's ``message`` is ``"<code>: <text>"``, what the service responses send."""
 
     success: bool
     message: str
+    code: Refusal | None = None
+
+    def __post_init__(self) -> None:
+        if self.success != (self.code is None):
+            raise ValueError('a refusal needs a code, an accepted reply has none')
+
+    @classmethod
+    def accepted(cls, message: str) -> Reply:
+        return cls(success=True, message=message)
+
+    @classmethod
+    def refused(cls, code: Refusal, text: str) -> Reply:
+        return cls(success=False, message=coded(code, text), code=code)
 
 
-def _finite(name: str, value: float) -> str | None:
+def _finite(name: str, value: float) -> Reply | None:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return f'{name} must be a number, got {value!r}'
+        return Reply.refused(Refusal.NOT_A_NUMBER, f'{name} must be a number, got {value!r}')
     if not math.isfinite(value):
-        return f'{name} must be finite, got {value}'
+        return Reply.refused(Refusal.NOT_FINITE, f'{name} must be finite, got {value}')
     return None
 
 
-def check_opening(opening_m: float, stroke: StrokeParams) -> str | None:
-    """Why ``opening_m`` is not a valid target, or None."""
-    reason = _finite('opening', opening_m)
-    if reason:
-        return reason
+def check_opening(opening_m: float, stroke: StrokeParams) -> Reply | None:
+    """The refusal of ``opening_m`` as a target, or None."""
+    refusal = _finite('opening', opening_m)
+    if refusal:
+        return refusal
     if not stroke.contains(opening_m):
-        return (f'opening {opening_m:.4g} m is outside the stroke '
-                f'{stroke.min_opening_m:.4g}-{stroke.max_opening_m:.4g} m')
+        return Reply.refused(Refusal.OUT_OF_STROKE,
+                             f'opening {opening_m:.4g} m is outside the stroke '
+                             f'{stroke.min_opening_m:.4g}-{stroke.max_opening_m:.4g} m')
     return None
 
 
-def check_force(force_n: float, config: ControllerConfig) -> str | None:
-    """Why ``force_n`` is not a valid holding-force target, or None (0 < F <= max_force_n)."""
-    reason = _finite('force', force_n)
-    if reason:
-        return reason
+def check_force(force_n: float, config: ControllerConfig, name: str = 'force') -> Reply | None:
+    """The refusal of ``force_n`` as a holding-force target (0 < F <= max_force_n), or None."""
+    refusal = _finite(name, force_n)
+    if refusal:
+        return refusal
     if not 0.0 < force_n <= config.max_force_n:
-        return (f'force {force_n:.4g} N is outside (0, {config.max_force_n:.4g}] N '
-                '(max_force_n)')
+        return Reply.refused(Refusal.FORCE_OUT_OF_RANGE,
+                             f'{name} {force_n:.4g} N is outside (0, {config.max_force_n:.4g}] N '
+                             '(max_force_n)')
     return None
 
 
 def resolve_level(level: int | str | None, force_n: float | None,
-                  config: ControllerConfig) -> tuple[float | None, str | None]:
-    """(force, None) for a level or a custom force, or (None, reason)."""
+                  config: ControllerConfig) -> tuple[float | None, Reply | None]:
+    """(force, None) for a level or a custom force, or (None, refusal)."""
     if isinstance(level, str):
         if level.lower() not in LEVEL_NAMES:
-            return None, (f'unknown level {level!r}; allowed: '
-                          + ', '.join(LEVEL_NAMES))
+            return None, Reply.refused(Refusal.BAD_LEVEL, f'unknown level {level!r}; allowed: '
+                                       + ', '.join(LEVEL_NAMES))
         level = LEVEL_NAMES[level.lower()]
     if level is None or level == LEVEL_CUSTOM:
         if force_n is None:
-            return None, 'a custom force needs a force value in N'
-        reason = check_force(force_n, config)
-        return (None, reason) if reason else (float(force_n), None)
+            return None, Reply.refused(Refusal.MISSING_FORCE,
+                                       'a custom force needs a force value in N')
+        refusal = check_force(force_n, config)
+        return (None, refusal) if refusal else (float(force_n), None)
     if isinstance(level, bool) or not isinstance(level, int) or level not in (
             LEVEL_LOW, LEVEL_MEDIUM, LEVEL_HIGH):
-        return None, (f'unknown level {level!r}; allowed: 0 (custom), 1 (low, '
-                      f'{config.low_force_n:g} N), 2 (medium, {config.medium_force_n:g} N), '
-                      f'3 (high, {config.high_force_n:g} N)')
+        return None, Reply.refused(
+            Refusal.BAD_LEVEL, f'unknown level {level!r}; allowed: 0 (custom), 1 (low, '
+            f'{config.low_force_n:g} N), 2 (medium, {config.medium_force_n:g} N), '
+            f'3 (high, {config.high_force_n:g} N)')
     return config.level_force_n(level), None
 
 
 def validate_opening_intent(opening_m: float, max_force_n: float | None, stroke: StrokeParams,
-                            config: ControllerConfig) -> tuple[OpeningIntent | None, str | None]:
-    """Check a set_opening request or a GripperCommand goal (max_force 0 = max_force_n)."""
-    reason = check_opening(opening_m, stroke)
-    if reason:
-        return None, reason
+                            config: ControllerConfig
+                            ) -> tuple[OpeningIntent | None, Reply | None]:
+    """Check a set_opening request or a GripperCommand goal (max_force 0 = max_force_n):
+    (intent, None) or (None, refusal)."""
+    refusal = check_opening(opening_m, stroke)
+    if refusal:
+        return None, refusal
     if max_force_n is not None:
-        reason = _finite('max_force', max_force_n)
-        if reason:
-            return None, reason
+        refusal = _finite('max_force', max_force_n)
+        if refusal:
+            return None, refusal
         if max_force_n == 0.0:
             max_force_n = config.max_force_n
-        reason = check_force(max_force_n, config)
-        if reason:
-            return None, reason.replace('force', 'max_force', 1)
+        refusal = check_force(max_force_n, config, 'max_force')
+        if refusal:
+            return None, refusal
     max_force = None if max_force_n is None else float(max_force_n)
     return OpeningIntent(float(opening_m), max_force), None
 
 
 def validate_force_intent(force_n: float | None, level: int | str | None,
                           expected_width_m: float | None, stroke: StrokeParams,
-                          config: ControllerConfig) -> tuple[ForceIntent | None, str | None]:
-    """Check a set_force request (expected width 0 or None = unknown)."""
-    force, reason = resolve_level(level, force_n, config)
-    if reason:
-        return None, reason
+                          config: ControllerConfig) -> tuple[ForceIntent | None, Reply | None]:
+    """Check a set_force request (expected width 0 or None = unknown): (intent, None) or
+    (None, refusal)."""
+    force, refusal = resolve_level(level, force_n, config)
+    if refusal:
+        return None, refusal
     if expected_width_m is not None:
-        reason = _finite('expected_width', expected_width_m)
-        if reason:
-            return None, reason
+        refusal = _finite('expected_width', expected_width_m)
+        if refusal:
+            return None, refusal
         if expected_width_m == 0.0:
             expected_width_m = None
         elif not stroke.contains(expected_width_m):
-            return None, (f'expected_width {expected_width_m:.4g} m is outside the stroke '
-                          f'{stroke.min_opening_m:.4g}-{stroke.max_opening_m:.4g} m '
-                          '(0 = unknown)')
+            return None, Reply.refused(
+                Refusal.OUT_OF_STROKE, f'expected_width {expected_width_m:.4g} m is outside the '
+                f'stroke {stroke.min_opening_m:.4g}-{stroke.max_opening_m:.4g} m (0 = unknown)')
     return ForceIntent(force, expected_width_m), None
+
+
+def controller_parameter_specs() -> list[ParameterSpec]:
+    """The ROS parameters of the controller's configuration: ControllerConfig's fields, then
+    ``positioning.*`` and ``force.*`` (every one read-only, with its range and description)."""
+    return (parameter_specs(ControllerConfig)
+            + parameter_specs(PositioningConfig, 'positioning.')
+            + parameter_specs(ForceControlConfig, 'force.'))
+
+
+def controller_config(values: dict) -> ControllerConfig:
+    """The controller's configuration from declared parameter values (names as in
+    :func:`controller_parameter_specs`; a name left out keeps its default)."""
+    def section(config_class, prefix: str):
+        return config_class(**{f.name: values[f'{prefix}{f.name}']
+                               for f in fields(config_class)
+                               if f'{prefix}{f.name}' in values})
+    return replace(section(ControllerConfig, ''),
+                   positioning=section(PositioningConfig, 'positioning.'),
+                   force=section(ForceControlConfig, 'force.'))

@@ -12,6 +12,9 @@ ROS-free. Modes (gripper_msgs/GripperState numbers, :class:`gripper_control.mode
   (:class:`gripper_control.force_control.ApproachController`) until the force shows contact.
 - FORCE_CONTROL -> HOLDING: the force loop, then 0 V in the dead band (self-locking screw).
 - FAULT: set by the controller on a faulted or stale measurement; 0 V; intents refused.
+
+Every mode change, with what makes it, is in :data:`TRANSITION_TABLE`; ``Supervisor._enter`` is
+the only place the mode changes, and it refuses a change the table does not list.
 """
 from __future__ import annotations
 
@@ -41,13 +44,65 @@ class Estimate:
 
 @dataclass(frozen=True)
 class GoalStatus:
-    """control_msgs/GripperCommand-style outcome of the active goal."""
+    """control_msgs/GripperCommand-style outcome of the active goal; made by the named
+    constructors, one per outcome."""
 
     active: bool
     done: bool
     reached_goal: bool
     stalled: bool
     detail: str
+
+    @classmethod
+    def in_progress(cls, detail: str) -> GoalStatus:
+        return cls(active=True, done=False, reached_goal=False, stalled=False, detail=detail)
+
+    @classmethod
+    def reached(cls, detail: str) -> GoalStatus:
+        """Done at the goal's opening."""
+        return cls(active=False, done=True, reached_goal=True, stalled=False, detail=detail)
+
+    @classmethod
+    def stalled_at(cls, detail: str) -> GoalStatus:
+        """Done short of the goal's opening: held on contact, stopped by an obstacle."""
+        return cls(active=False, done=True, reached_goal=False, stalled=True, detail=detail)
+
+    @classmethod
+    def aborted(cls, detail: str) -> GoalStatus:
+        """Done without reaching the opening or stalling: stopped, timed out, a fault."""
+        return cls(active=False, done=True, reached_goal=False, stalled=False, detail=detail)
+
+
+_RESTING = frozenset({Mode.IDLE, Mode.STOPPED_ON_CONTACT})
+_MOVING = frozenset({Mode.POSITIONING, Mode.APPROACHING})
+_PRESSING = frozenset({Mode.FORCE_CONTROL, Mode.HOLDING})
+_NOT_FAULT = _RESTING | _MOVING | _PRESSING
+
+# Every mode change of the supervisor: (from modes, to mode, what makes it). Supervisor._enter
+# is the only place the mode is assigned, and it refuses a change this table does not list.
+TRANSITION_TABLE: tuple[tuple[frozenset[Mode], Mode, str], ...] = (
+    (_NOT_FAULT, Mode.POSITIONING, 'set_opening or a GripperCommand goal (accept_opening)'),
+    (_RESTING | _MOVING, Mode.APPROACHING, 'set_force without contact (accept_force)'),
+    (_PRESSING, Mode.APPROACHING, 'a re-grasp opens (_regrasp), or a contact that was none '
+                                  'closes again (_approach_again, free_travel_m)'),
+    (_NOT_FAULT, Mode.FORCE_CONTROL, 'set_force while the fingers press (accept_force)'),
+    (frozenset({Mode.POSITIONING}), Mode.FORCE_CONTROL, "contact on a goal's way: hold at its "
+                                                        'max_force (_positioning)'),
+    (frozenset({Mode.APPROACHING}), Mode.FORCE_CONTROL, 'contact (_approaching)'),
+    (_PRESSING, Mode.FORCE_CONTROL, 'the force is outside the hold band (_force)'),
+    (_PRESSING, Mode.HOLDING, 'the force is inside the hold band (_force)'),
+    (frozenset({Mode.POSITIONING}), Mode.STOPPED_ON_CONTACT, 'an unexpected contact, or a '
+                                                             'stall (_stop_on_contact)'),
+    (_NOT_FAULT, Mode.IDLE, 'stop, a timeout, no contact found, a re-grasp still loaded (stop)'),
+    (frozenset({Mode.FAULT}), Mode.IDLE, 'fresh, healthy data for fault_recovery_s (stop)'),
+    (frozenset(Mode), Mode.FAULT, 'a faulted, invalid or stale measurement (fault)'),
+)
+TRANSITIONS: frozenset[tuple[Mode, Mode]] = frozenset(
+    (source, target) for sources, target, _ in TRANSITION_TABLE for source in sources)
+
+
+class TransitionError(RuntimeError):
+    """A mode change that :data:`TRANSITION_TABLE` does not allow (a bug, not bad input)."""
 
 
 class StallDetector:
@@ -92,7 +147,7 @@ class Supervisor:
         self.regulator = ForceRegulator(model.blocked_force_n_per_v, model.max_voltage_v,
                                         self.config.force)
         self.stall = StallDetector(self.config.stall_window_s, self.config.stall_progress_m)
-        self.mode = Mode.IDLE
+        self._mode = Mode.IDLE      # the initial mode; every change goes through _enter
         self.detail = 'idle'
         self.stalled = False
         self.intent: OpeningIntent | ForceIntent | None = None
@@ -109,6 +164,19 @@ class Supervisor:
         self._last: Estimate | None = None
         self._dt_s = 0.0
 
+    @property
+    def mode(self) -> Mode:
+        return self._mode
+
+    def _enter(self, mode: Mode, detail: str) -> None:
+        """Change to ``mode`` (or stay in it), saying why in ``detail``: the one place the mode
+        changes, checked against :data:`TRANSITION_TABLE`."""
+        if (self._mode, mode) not in TRANSITIONS:
+            raise TransitionError(f'{self._mode.name} -> {mode.name} is not in the transition '
+                                  f'table ({detail})')
+        self._mode = mode
+        self.detail = detail
+
     # Intents (already validated) -------------------------------------------------------------
 
     def accept_opening(self, intent: OpeningIntent, goal: bool = False) -> None:
@@ -124,9 +192,8 @@ class Supervisor:
         cfg = self.config
         self._deadline_s = now + cfg.move_timeout_factor * minimum_time_s(
             distance, self.model) + cfg.move_timeout_margin_s
-        self.mode = Mode.POSITIONING
-        self.detail = f'moving to {intent.opening_m:.4f} m'
-        self._goal = GoalStatus(True, False, False, False, self.detail) if goal else None
+        self._enter(Mode.POSITIONING, f'moving to {intent.opening_m:.4f} m')
+        self._goal = GoalStatus.in_progress(self.detail) if goal else None
 
     def accept_force(self, intent: ForceIntent) -> None:
         now = self._now()
@@ -150,7 +217,6 @@ class Supervisor:
                               f'{intent.force_n:.2f} N', keep_drive=False, settle_first=True,
                               engaged_closing=engaged)
             return
-        self.mode = Mode.APPROACHING
         self.target_opening_m = None
         self._travelling = False
         self._regrasp_clearing = False
@@ -162,25 +228,19 @@ class Supervisor:
                 self.positioner.set_target(stop_at)
         if not self._travelling:
             self.approach.start(self._last.opening_m if self._last else 0.0)
-        self.detail = self._approach_detail()
+        self._enter(Mode.APPROACHING, self._approach_detail())
 
     def stop(self, reason: str = 'stopped by request: holding with 0 V') -> None:
-        self.intent = None
-        self.positioner.clear()
-        self.regulator.reset()
-        self.target_opening_m = None
-        self.target_force_n = None
-        self._deadline_s = None
-        self.mode = Mode.IDLE
-        self.detail = reason
-        if self._goal is not None and not self._goal.done:
-            self._goal = GoalStatus(False, True, False, self.stalled, reason)
+        """IDLE with 0 V; an open goal ends (stalled if the supervisor found a stall)."""
+        self._halt(reason)
+        self._enter(Mode.IDLE, reason)
 
     def fault(self, reason: str) -> None:
+        """FAULT with 0 V (``reason`` starts with a :class:`gripper_control.modes.Fault` code);
+        a fault already active only takes the new reason."""
         if self.mode != Mode.FAULT:
-            self.stop(reason)
-        self.mode = Mode.FAULT
-        self.detail = reason
+            self._halt(reason)
+        self._enter(Mode.FAULT, reason)
 
     def goal_status(self) -> GoalStatus | None:
         return self._goal
@@ -208,7 +268,10 @@ class Supervisor:
 
     def _positioning(self, e: Estimate) -> float:
         target = self.target_opening_m
-        closing = target < e.opening_m - self.config.positioning.tolerance_m
+        # Closing, up to the target itself: a target on an object's face (or inside it) within
+        # the positioning tolerance must stop on the contact too, not press on unchecked
+        # (one potentiometer count, 0.069 mm, is 69 N on a 1e6 N/m object).
+        closing = target < e.opening_m
         if closing and e.contact_force_n > self.config.contact_force_threshold_n:
             intent = self.intent
             if isinstance(intent, OpeningIntent) and intent.max_force_n is not None:
@@ -244,7 +307,7 @@ class Supervisor:
     def _arrived(self, e: Estimate, target: float) -> float:
         self.detail = f'at {e.opening_m:.4f} m (target {target:.4f} m)'
         if self._goal is not None and not self._goal.done:
-            self._goal = GoalStatus(False, True, True, False, self.detail)
+            self._goal = GoalStatus.reached(self.detail)
         self.stall.reset()
         self._deadline_s = None
         return 0.0
@@ -313,17 +376,29 @@ class Supervisor:
         if out.in_band:
             if self.mode != Mode.HOLDING:
                 self._deadline_s = None
-            self.mode = Mode.HOLDING
+            self._enter(Mode.HOLDING, out.detail)
             if self._goal is not None and not self._goal.done:
-                self._goal = GoalStatus(False, True, False, True, out.detail)
+                self._goal = GoalStatus.stalled_at(out.detail)
         else:
             if self.mode == Mode.HOLDING:
                 self._deadline_s = e.time_s + self.config.grasp_timeout_s
-            self.mode = Mode.FORCE_CONTROL
-        self.detail = out.detail
+            self._enter(Mode.FORCE_CONTROL, out.detail)
         return out.voltage_v
 
     # Helpers ----------------------------------------------------------------------------------
+
+    def _halt(self, reason: str) -> None:
+        """End what runs - intent, targets, deadline - before IDLE or FAULT; an open goal ends
+        with ``reason``."""
+        self.intent = None
+        self.positioner.clear()
+        self.regulator.reset()
+        self.target_opening_m = None
+        self.target_force_n = None
+        self._deadline_s = None
+        if self._goal is not None and not self._goal.done:
+            self._goal = GoalStatus.stalled_at(reason) if self.stalled else \
+                GoalStatus.aborted(reason)
 
     def _start_force(self, detail: str, keep_drive: bool, hold_off_s: float = 0.0,
                      settle_first: bool = False, engaged_closing: bool = True) -> None:
@@ -340,8 +415,7 @@ class Supervisor:
         self.target_opening_m = None
         self.regulator.start(self.target_force_n, drive, hold_off_s, settle_first=settle_first,
                              engaged_closing=engaged_closing)
-        self.mode = Mode.FORCE_CONTROL
-        self.detail = detail
+        self._enter(Mode.FORCE_CONTROL, detail)
 
     def _regrasp(self, e: Estimate, why: str) -> float:
         """Open until the fingers are free, then close onto the object again at contact speed
@@ -355,8 +429,7 @@ class Supervisor:
         self.target_opening_m = None
         self.positioner.clear()
         self.stall.reset()
-        self.mode = Mode.APPROACHING
-        self.detail = f'{why}: opening until the fingers are free'
+        self._enter(Mode.APPROACHING, f'{why}: opening until the fingers are free')
         return cfg.regrasp_voltage_v
 
     def _approach_again(self, e: Estimate, contact_m: float) -> float:
@@ -366,20 +439,19 @@ class Supervisor:
         self._contact_opening_m = None
         self.stall.reset()
         self.approach.start(e.opening_m)
-        self.mode = Mode.APPROACHING
-        self.detail = (f'no contact after all: {e.force_n:.2f} N at {e.opening_m:.4f} m, '
-                       f'{(contact_m - e.opening_m) * 1e3:.2f} mm past the contact detected at '
-                       f'{contact_m:.4f} m; approaching again')
+        self._enter(Mode.APPROACHING,
+                    f'no contact after all: {e.force_n:.2f} N at {e.opening_m:.4f} m, '
+                    f'{(contact_m - e.opening_m) * 1e3:.2f} mm past the contact detected at '
+                    f'{contact_m:.4f} m; approaching again')
         return 0.0
 
     def _stop_on_contact(self, e: Estimate, detail: str) -> None:
         self.positioner.clear()
         self.intent = None
         self._deadline_s = None
-        self.mode = Mode.STOPPED_ON_CONTACT
-        self.detail = detail
+        self._enter(Mode.STOPPED_ON_CONTACT, detail)
         if self._goal is not None and not self._goal.done:
-            self._goal = GoalStatus(False, True, False, True, detail)
+            self._goal = GoalStatus.stalled_at(detail)
 
     def _contact_threshold_n(self, target_n: float) -> float:
         return min(self.config.approach_contact_threshold_n, 0.5 * target_n)

@@ -29,7 +29,8 @@ from dataclasses import dataclass
 from scipy.optimize import brentq
 from scipy.special import lambertw
 
-from gripper_driver.description import GripperDescription
+from gripper_control.config_fields import param
+from gripper_description.description import GripperDescription
 
 
 @dataclass(frozen=True)
@@ -138,33 +139,28 @@ def minimum_time_s(distance_m: float, description: GripperDescription | PlantMod
 
 @dataclass(frozen=True)
 class PositioningConfig:
-    """Tuning of :class:`TimeOptimalPositioner` (defaults documented per field).
+    """Tuning of :class:`TimeOptimalPositioner`: each field's default, range and description
+    (ROS parameters ``positioning.*``); why the numbers: docs/controller-parameters.md."""
 
-    braking_fraction: share of U the switching curve assumes for braking (0.75): the margin
-        that keeps the move free of overshoot when the plant brakes weaker than the model
-        (c1, c2 off by 30 %, friction); the rest of U corrects the tracking.
-    ramp_time_s: time to ramp the voltage from +U to -U (0.008 s); the continuous switch.
-    latency_s: allowance for the sample-and-hold delay and the ramp, added to the braking
-        distance as ``w * latency_s`` (0.006 s).
-    tail_gain_per_s: slope k of the linear tail w_ref = k d near the target (40 1/s).
-    velocity_gain_per_s: bandwidth of the speed loop that tracks w_ref (60 1/s).
-    tolerance_m: |error| below which, at rest, the move is done and the voltage zero (0.1 mm).
-    rest_speed_m_per_s: speed counted as rest for the settle test (0.5 mm/s).
-    restart_error_m: error that re-starts a finished move (0.3 mm; hysteresis).
-    rest_confirm_s: how long the settle test must hold before the voltage is cut (0.03 s): a
-        wrong model biases the rate estimate for a moment when the voltage swings, and on a
-        frictionless plant a cut at 1 mm/s would coast v / c2 = 0.1 mm further.
-    """
-
-    braking_fraction: float = 0.75
-    ramp_time_s: float = 0.008
-    latency_s: float = 0.006
-    tail_gain_per_s: float = 40.0
-    velocity_gain_per_s: float = 60.0
-    tolerance_m: float = 1.0e-4
-    rest_speed_m_per_s: float = 5.0e-4
-    restart_error_m: float = 3.0e-4
-    rest_confirm_s: float = 0.03
+    braking_fraction: float = param(
+        0.75, 0.05, 1.0, 'share alpha of U the switching curve assumes for braking '
+        '(the rest of U corrects the tracking)')
+    ramp_time_s: float = param(0.008, 0.0, 1.0, 'time to ramp the voltage from +U to -U (the '
+                               'continuous switch), s')
+    latency_s: float = param(0.006, 0.0, 0.5, 'sample-and-hold and ramp delay, added to the '
+                             'braking distance as w * latency_s, s')
+    tail_gain_per_s: float = param(40.0, 0.1, 1000.0, 'slope k of the linear tail w_ref = k d '
+                                   'near the target, 1/s')
+    velocity_gain_per_s: float = param(60.0, 0.1, 1000.0, 'bandwidth of the speed loop that '
+                                       'tracks w_ref, 1/s')
+    tolerance_m: float = param(1.0e-4, 1.0e-6, 0.01, '|error| below which, at rest, a move is '
+                               'done and the voltage zero, m')
+    rest_speed_m_per_s: float = param(5.0e-4, 1.0e-6, 0.01, 'speed counted as rest for the '
+                                      'settle test, m/s')
+    restart_error_m: float = param(3.0e-4, 0.0, 0.01, 'error that restarts a finished move '
+                                   '(hysteresis above tolerance_m), m')
+    rest_confirm_s: float = param(0.03, 0.0, 1.0, 'how long the settle test must hold before '
+                                  'the voltage is cut, s')
 
 
 class VoltageRamp:

@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 from importlib.metadata import entry_points
 from typing import Any
 
+from gripper_description.description import GripperDescription, ParameterSpec
 from gripper_driver.calibration import RawSample
-from gripper_driver.description import GripperDescription, ParameterSpec
 
 ENTRY_POINT_GROUP = 'gripper_driver.backends'
 

@@ -11,9 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gripper_driver.description import BridgeParams, PotentiometerParams
-
-STRAIN_CHANNELS = 8
+from gripper_description.description import GAUGE_COUNT, BridgeParams, PotentiometerParams
 
 
 @dataclass(frozen=True)
@@ -42,19 +40,6 @@ class CalibratedSample:
     strain: np.ndarray
 
 
-def strain_codes_from_voltage(bridge: BridgeParams, bridge_voltage_v) -> np.ndarray:
-    """Bridge output voltage -> A/D code (rounded, saturated at the converter's range)."""
-    half = 2 ** (bridge.adc_bits - 1)
-    codes = np.rint(np.asarray(bridge_voltage_v, dtype=float) / bridge.adc_step_v)
-    return np.clip(codes, -half, half - 1).astype(np.int64)
-
-
-def strain_code_limits(bridge: BridgeParams) -> tuple[int, int]:
-    """Smallest and largest code of the strain A/D (a reading at either is saturated)."""
-    half = 2 ** (bridge.adc_bits - 1)
-    return -half, half - 1
-
-
 @dataclass
 class Calibration:
     """Potentiometer (eq. 5.47) and bridge (eq. 5.48) calibration with per-gauge corrections.
@@ -64,16 +49,16 @@ class Calibration:
 
     potentiometer: PotentiometerParams
     bridge: BridgeParams
-    strain_offset: np.ndarray = field(default_factory=lambda: np.zeros(STRAIN_CHANNELS))
-    strain_gain: np.ndarray = field(default_factory=lambda: np.ones(STRAIN_CHANNELS))
+    strain_offset: np.ndarray = field(default_factory=lambda: np.zeros(GAUGE_COUNT))
+    strain_gain: np.ndarray = field(default_factory=lambda: np.ones(GAUGE_COUNT))
 
     def __post_init__(self) -> None:
         self.strain_offset = np.asarray(self.strain_offset, dtype=float)
         self.strain_gain = np.asarray(self.strain_gain, dtype=float)
         for name, values in (('strain_offset', self.strain_offset),
                              ('strain_gain', self.strain_gain)):
-            if values.shape != (STRAIN_CHANNELS,):
-                raise ValueError(f'{name} needs {STRAIN_CHANNELS} values, got {values.size}')
+            if values.shape != (GAUGE_COUNT,):
+                raise ValueError(f'{name} needs {GAUGE_COUNT} values, got {values.size}')
             if not np.all(np.isfinite(values)):
                 raise ValueError(f'{name} must be finite, got {values.tolist()}')
 

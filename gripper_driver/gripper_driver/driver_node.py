@@ -1,20 +1,21 @@
 """Node ``gripper_driver`` (executable ``driver``): the only path to the motor.
 
 A managed (lifecycle) node that configures and activates itself when ``autostart`` is true.
-Configure loads the backend and creates the publishers; activate opens the backend and starts
-the loop at ``rate_hz``; deactivate and shutdown zero the voltage. Each loop cycle:
+Configure loads the backend and creates the publishers and the command subscription; activate
+opens the backend and starts the loop at ``rate_hz``; deactivate and shutdown zero the voltage;
+cleanup, and shutdown from a configured state, close the backend and destroy what configure
+created. Each loop cycle:
 
 1. take the backend's new samples, calibrate them (eqs 5.47, 5.48) and check them for faults;
 2. compute the voltage to apply from the latest command through the CommandGuard (clamp,
    slew, watchdog, end stops, zero on fault) and send it;
-3. publish ``sensors`` (one message per sample, stamped at sampling), ``joint_states`` and, in
-   sim mode, ``sim/ground_truth``.
+3. publish ``sensors`` (one message per sample, stamped at sampling) and, in sim mode,
+   ``sim/ground_truth``. (``joint_states`` comes from the estimator, which knows the force.)
 
 ``/diagnostics`` reports the achieved rate, faults, the link and the guard's counters.
 """
 from __future__ import annotations
 
-import math
 import sys
 import time
 
@@ -23,23 +24,23 @@ from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import State, TransitionCallbackReturn
 from rclpy.qos import qos_profile_sensor_data
 from rclpy.time import Time
-from sensor_msgs.msg import JointState
 
+from gripper_common.diagnostics import publish_status
+from gripper_common.node_runner import run_node
+from gripper_common.parameters import DeclaredParameters, ParameterError
+from gripper_common.qos import COMMAND_QOS
+from gripper_common.rates import RateWindow
+from gripper_common.stamps import stamp_s
+from gripper_description.description import ParameterSpec
 from gripper_driver.backend import Backend, BackendError, TruthSnapshot, load_backend_class
 from gripper_driver.calibration import (
     CalibratedSample,
     Calibration,
     RateEstimator,
-    strain_code_limits,
 )
-from gripper_driver.description import ParameterSpec
-from gripper_driver.diagnostics import publish_status
 from gripper_driver.fault_monitor import FaultConfig, SensorFaultMonitor
-from gripper_driver.node_runner import run_node
-from gripper_driver.parameters import DeclaredParameters, ParameterError
-from gripper_driver.qos import COMMAND_QOS, LATEST_SAMPLE_QOS
 from gripper_driver.safety import CommandGuard, GuardConfig
-from gripper_msgs.msg import ArmatureCommand, ContactEstimate, SensorReadings, SimGroundTruth
+from gripper_msgs.msg import ArmatureCommand, SensorReadings, SimGroundTruth
 
 NODE_PARAMETERS = [
     ParameterSpec('autostart', True, 'configure and activate at start-up'),
@@ -65,12 +66,10 @@ NODE_PARAMETERS = [
     ParameterSpec('strain_gains', [1.0] * 8, 'per-gauge gain corrections (gauges 1-8)', 0.5,
                   2.0),
     ParameterSpec('frame_id', 'gripper', 'frame of the stamped messages'),
-    ParameterSpec('joint_name', 'gripper_opening', 'joint name in joint_states'),
     ParameterSpec('diagnostics_period_s', 1.0, 'period of /diagnostics, s', 0.1, 60.0),
     ParameterSpec('ground_truth_rate_hz', 100.0, 'rate of sim/ground_truth (backends with a '
                   'ground truth), Hz', 1.0, 2000.0),
 ]
-CONTACT_MAX_AGE_S = 0.5
 # A command stamped more than this before its arrival (or after it) is timed from its arrival:
 # its stamp is from another clock.
 STAMP_PLAUSIBLE_AGE_S = 1.0
@@ -85,15 +84,14 @@ class DriverNode(LifecycleNode):
         self._timer = None
         self._last_sample: CalibratedSample | None = None
         self._last_rate = 0.0
-        self._holding_force: tuple[float, float] | None = None
         self._samples_published = 0
         self._commands_refused = 0
-        self._window_start_s = time.monotonic()
-        self._window_samples = 0
-        self._achieved_rate_hz = 0.0
+        self._rates = RateWindow('samples')
         self._max_period_s = 0.0
         self._last_tick_s: float | None = None
         self._next_truth_s = 0.0
+        # Created by on_configure, destroyed by on_cleanup (None while unconfigured).
+        self.sensors_pub = self.truth_pub = self.command_sub = None
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(self.parameters['diagnostics_period_s'], self._publish_diagnostics)
         if self.parameters['autostart']:
@@ -131,7 +129,7 @@ class DriverNode(LifecycleNode):
         except ValueError as error:
             self.get_logger().error(f'configure failed: {error}')
             return TransitionCallbackReturn.FAILURE
-        code_min, code_max = strain_code_limits(description.bridge)
+        code_min, code_max = description.bridge.code_limits()
         self.monitor = SensorFaultMonitor(FaultConfig(
             stale_timeout_s=p['stale_timeout_s'], frozen_samples=p['frozen_samples'],
             recovery_s=p['fault_recovery_s'], counts_max=description.potentiometer.counts_max,
@@ -141,16 +139,12 @@ class DriverNode(LifecycleNode):
                                            dict(self.backend_parameters.values))
         self.sensors_pub = self.create_lifecycle_publisher(
             SensorReadings, 'sensors', qos_profile_sensor_data)
-        self.joint_pub = self.create_lifecycle_publisher(
-            JointState, 'joint_states', qos_profile_sensor_data)
         self.truth_pub = self.create_lifecycle_publisher(
             SimGroundTruth, 'sim/ground_truth', qos_profile_sensor_data) \
             if self.backend.HAS_GROUND_TRUTH else None
         self._face_centre_y_m = description.beam.face_centre_y_m
         self.command_sub = self.create_subscription(
             ArmatureCommand, 'cmd/armature_voltage', self._on_command, COMMAND_QOS)
-        self.contact_sub = self.create_subscription(
-            ContactEstimate, 'contact', self._on_contact, LATEST_SAMPLE_QOS)
         self.get_logger().info(f'configured with backend {self.parameters["backend"]}')
         return super().on_configure(state)
 
@@ -171,11 +165,12 @@ class DriverNode(LifecycleNode):
 
     def on_cleanup(self, state: State) -> TransitionCallbackReturn:
         self._release()
-        return TransitionCallbackReturn.SUCCESS
+        return super().on_cleanup(state)
 
     def on_shutdown(self, state: State) -> TransitionCallbackReturn:
+        # From inactive or active this is a cleanup too; from unconfigured there is nothing.
         self._release()
-        return TransitionCallbackReturn.SUCCESS
+        return super().on_shutdown(state)
 
     def _stop_motion(self) -> None:
         if self._timer is not None:
@@ -186,10 +181,20 @@ class DriverNode(LifecycleNode):
             self.backend.apply_voltage(0.0)
 
     def _release(self) -> None:
+        """Undo on_configure (after stopping what on_activate started): close the backend and
+        destroy the publishers and the subscription, so that a new configure starts afresh.
+        Does nothing a second time."""
         self._stop_motion()
         if self.backend is not None:
             self.backend.close()
             self.backend = None
+        for publisher in (self.sensors_pub, self.truth_pub):
+            if publisher is not None:
+                self.destroy_lifecycle_publisher(publisher)
+        if self.command_sub is not None:
+            self.destroy_subscription(self.command_sub)
+        self.sensors_pub = self.truth_pub = self.command_sub = None
+        self._last_sample, self._last_rate = None, 0.0
 
     def destroy_node(self) -> None:
         self._release()
@@ -208,14 +213,10 @@ class DriverNode(LifecycleNode):
         arrival (an unstamped command from a terminal)."""
         now_s = time.monotonic()
         stamp = message.header.stamp
-        age_s = time.time() - (stamp.sec + stamp.nanosec * 1e-9)
+        age_s = time.time() - stamp_s(stamp)
         if stamp.sec == 0 or not 0.0 <= age_s <= STAMP_PLAUSIBLE_AGE_S:
             return now_s
         return now_s - age_s
-
-    def _on_contact(self, message: ContactEstimate) -> None:
-        if message.valid and math.isfinite(message.holding_force):
-            self._holding_force = (time.monotonic(), message.holding_force)
 
     # loop -------------------------------------------------------------------------------
     def _tick(self) -> None:
@@ -242,9 +243,7 @@ class DriverNode(LifecycleNode):
             # with the voltage the driver is sending now (zero) rather than a stale one.
             self._publish_sample(self._last_sample, fault, stamp=self.get_clock().now(),
                                  armature_voltage_v=voltage_v)
-        self._window_samples += len(samples)
-        if self._last_sample is not None:
-            self._publish_joint_state()
+        self._rates.count('samples', len(samples))
         if self.truth_pub is not None and now_s >= self._next_truth_s:
             self._next_truth_s = now_s + 1.0 / self.parameters['ground_truth_rate_hz']
             truth = backend.ground_truth()
@@ -270,18 +269,6 @@ class DriverNode(LifecycleNode):
         self.sensors_pub.publish(message)
         self._samples_published += 1
 
-    def _publish_joint_state(self) -> None:
-        sample = self._last_sample
-        message = JointState()
-        message.header.stamp = Time(nanoseconds=int(sample.raw.stamp_s * 1e9)).to_msg()
-        message.header.frame_id = self.parameters['frame_id']
-        message.name = [self.parameters['joint_name']]
-        message.position = [sample.opening_m]
-        message.velocity = [self._last_rate]
-        if self._holding_force and time.monotonic() - self._holding_force[0] < CONTACT_MAX_AGE_S:
-            message.effort = [self._holding_force[1]]
-        self.joint_pub.publish(message)
-
     def _truth_message(self, truth: TruthSnapshot) -> SimGroundTruth:
         message = SimGroundTruth(
             opening=truth.opening_m, opening_rate=truth.opening_rate_m_per_s,
@@ -299,16 +286,12 @@ class DriverNode(LifecycleNode):
 
     # diagnostics ------------------------------------------------------------------------
     def _publish_diagnostics(self) -> None:
-        now_s = time.monotonic()
-        elapsed = now_s - self._window_start_s
-        if elapsed > 0.0:
-            self._achieved_rate_hz = self._window_samples / elapsed
-        self._window_start_s, self._window_samples = now_s, 0
+        rates_hz = self._rates.rates_hz()
         status = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: driver',
                                   hardware_id=str(self.parameters['backend']))
         values = {'lifecycle_state': self._state_label(),
                   'rate_hz_target': self.parameters['rate_hz'],
-                  'rate_hz_achieved': round(self._achieved_rate_hz, 1),
+                  'rate_hz_achieved': round(rates_hz['samples'], 1),
                   'max_loop_period_s': round(self._max_period_s, 4),
                   'samples_published': self._samples_published,
                   'commands_refused': self._commands_refused}
@@ -322,6 +305,7 @@ class DriverNode(LifecycleNode):
                            **{f'link_{k}': v for k, v in link.counters.items()},
                            'fault_active': self.monitor.active,
                            'fault_reason': self.monitor.reason,
+                           'fault_code': self.monitor.code or '',
                            'fault_count': self.monitor.fault_count,
                            'applied_voltage_v': round(guard.applied_voltage_v, 3),
                            'voltage_reason': guard.reason,

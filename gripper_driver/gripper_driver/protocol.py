@@ -25,7 +25,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gripper_driver.calibration import STRAIN_CHANNELS, RawSample
+from gripper_description.description import GAUGE_COUNT
+from gripper_driver.calibration import RawSample
 
 SYNC = b'\xa5\x5a'
 SAMPLE, COMMAND = 0x01, 0x02
@@ -83,8 +84,8 @@ class Command:
 
 def encode_sample(sample: RawSample, device_time_us: int, command_timeout: bool = False) -> bytes:
     codes = [int(c) for c in np.asarray(sample.strain_codes).reshape(-1)]
-    if len(codes) != STRAIN_CHANNELS:
-        raise ValueError(f'a sample carries {STRAIN_CHANNELS} strain codes, got {len(codes)}')
+    if len(codes) != GAUGE_COUNT:
+        raise ValueError(f'a sample carries {GAUGE_COUNT} strain codes, got {len(codes)}')
     payload = _SAMPLE.pack(sample.sequence & 0xFFFFFFFF, device_time_us & 0xFFFFFFFFFFFFFFFF,
                            int(sample.potentiometer_counts) & 0xFFFF, *codes,
                            float(sample.armature_voltage_v), 1 if command_timeout else 0)

@@ -9,13 +9,32 @@
 - zeroes the voltage at once when no command has arrived for ``command_timeout_s``;
 - does not drive further into an end stop;
 - outputs zero while a fault is active, and until a new command arrives after it clears.
+
+Why the voltage is what it is, is a :class:`VoltageGate` code. The driver's reasons (this
+guard's, and the sensor faults of :mod:`gripper_driver.fault_monitor`) are published as
+``"<code>: <text>"``: clients and tests match the code
+(:func:`gripper_common.reasons.parse_coded`), people read the text.
 """
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass
 
+from gripper_common.reasons import coded
+
 ABSOLUTE_MAX_VOLTAGE_V = 24.0
+
+
+class VoltageGate(enum.StrEnum):
+    """What decided the voltage of the last :meth:`CommandGuard.update`."""
+
+    NO_COMMAND_YET = 'no_command_yet'
+    FAULT = 'fault'
+    COMMAND_TIMEOUT = 'command_timeout'
+    END_STOP = 'end_stop'
+    OK = 'ok'
+
 
 
 @dataclass(frozen=True)
@@ -57,7 +76,8 @@ class CommandGuard:
         self._last_command_s: float | None = None
         self._last_update_s: float | None = None
         self.timed_out = True
-        self.reason = 'no command yet'
+        self.gate = VoltageGate.NO_COMMAND_YET
+        self.reason = coded(self.gate, 'no command yet')
 
     @property
     def applied_voltage_v(self) -> float:
@@ -101,28 +121,33 @@ class CommandGuard:
         self._last_update_s = now_s
         if fault:
             self.zero()
-            self.reason = 'fault'
+            self._gate(VoltageGate.FAULT, 'zero while a sensor fault is active')
             return 0.0
         if self._last_command_s is None or now_s - self._last_command_s > \
                 self.config.command_timeout_s:
             if not self.timed_out:
                 self.counters.timeouts += 1
             self.zero()
-            self.reason = f'no command for more than {self.config.command_timeout_s} s'
+            self._gate(VoltageGate.COMMAND_TIMEOUT,
+                       f'no command for more than {self.config.command_timeout_s} s')
             return 0.0
         target = self._target_v
         if opening_m is not None and self._into_end_stop(target, opening_m):
             self.counters.end_stop_blocks += 1
             target = 0.0
             self._applied_v = 0.0
-            self.reason = 'at an end stop'
+            self._gate(VoltageGate.END_STOP, 'at an end stop')
             return 0.0
         step = self.config.slew_rate_v_per_s * dt
         self._applied_v += min(max(target - self._applied_v, -step), step)
         limit = self.config.max_voltage_v
         self._applied_v = min(max(self._applied_v, -limit), limit)
-        self.reason = 'ok'
+        self._gate(VoltageGate.OK, 'applying the latest command')
         return self._applied_v
+
+    def _gate(self, gate: VoltageGate, text: str) -> None:
+        self.gate = gate
+        self.reason = coded(gate, text)
 
     def _into_end_stop(self, voltage_v: float, opening_m: float) -> bool:
         margin = self.config.end_stop_margin_m

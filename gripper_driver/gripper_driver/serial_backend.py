@@ -13,9 +13,9 @@ from collections import deque
 
 import serial
 
+from gripper_description.description import ParameterSpec
 from gripper_driver.backend import Backend, BackendError, LinkState
 from gripper_driver.calibration import RawSample
-from gripper_driver.description import ParameterSpec
 from gripper_driver.device_clock import DeviceClock
 from gripper_driver.protocol import DeviceSample, FrameParser, encode_command
 

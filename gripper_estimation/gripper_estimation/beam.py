@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gripper_driver.description import BeamParams
+from gripper_description.description import BeamParams
 
 GAUGES_PER_FINGER = 4
 FINGER_SIGNS = (1.0, -1.0)

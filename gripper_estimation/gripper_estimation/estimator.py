@@ -29,12 +29,11 @@ from __future__ import annotations
 
 import math
 import pathlib
-from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from gripper_driver.description import GripperDescription
+from gripper_description.description import GAUGE_COUNT, GripperDescription
 from gripper_estimation.beam import BeamSections, finger2_force, finger_holding_forces_n
 from gripper_estimation.contact_detection import ContactDetectionConfig, ContactDetector
 from gripper_estimation.grasp import FingerContactView, GraspClass, GraspConfig, classify_grasp
@@ -42,9 +41,9 @@ from gripper_estimation.inverse import ContactSolver, FaceExtent
 from gripper_estimation.neural import DEFAULT_MODEL_FILE, OneHiddenLayerNetwork
 from gripper_estimation.single_finger import single_finger_estimate
 from gripper_estimation.tare import TareConfig, ZeroTracker
+from gripper_estimation.windows import RunningWindow
 
 METHODS = ('model', 'decoupled', 'nn')
-STRAIN_CHANNELS = 8
 
 
 @dataclass(frozen=True)
@@ -176,6 +175,31 @@ def _finger(in_contact, force, force_sd, location, location_sd, tangential, vali
 
 
 _NO_LOCATION = (np.zeros(2), np.full(2, np.inf))
+_MODEL_NAMES = {
+    'model': 'beam model',
+    'decoupled': 'decoupled model (F_x = F_y = 0)',
+    'nn': 'network',
+}
+
+
+@dataclass(frozen=True)
+class PairEstimate:
+    """Both fingers touching: one method's estimate in finger 1's frame (finger 2 sees
+    (F_x, -F_y, F_z)). Locations are (d_x, d_y) per finger in beam coordinates; ``residual``
+    is the short window's normalised residual; ``tangential_significant`` is method
+    "model"'s significance test (None for the others)."""
+
+    force1_n: np.ndarray
+    force_stddev_n: np.ndarray
+    locations_m: tuple
+    location_stddevs_m: tuple
+    residual: float
+    tangential_valid: bool
+    tangential_significant: bool | None = None
+
+    @property
+    def holding_force_n(self) -> float:
+        return float(self.force1_n[2])
 
 
 class ContactEstimator:
@@ -209,16 +233,16 @@ class ContactEstimator:
         # sd of one finger's eq. 4.45 per sample, and of the two fingers' difference
         k = self.sections.bending_n_m / self.sections.d12_m
         self._finger_fz_unit_sd = k * math.sqrt(2.0) * self.config.strain_sigma
+        self._pair_estimate = {
+            'model': self._model, 'decoupled': self._decoupled, 'nn': self._network
+        }[self.config.method]
         self.detector = ContactDetector(self.config.contact)
         self.zero = ZeroTracker(self.config.tare)
-        self._window: deque[np.ndarray] = deque(maxlen=self.config.filter_samples)
-        self._window_sum = np.zeros(STRAIN_CHANNELS)
-        self._window_updates = 0
-        self._long: deque[np.ndarray] = deque(maxlen=self.config.location_filter_samples)
-        self._long_sum = np.zeros(STRAIN_CHANNELS)
-        self._long_contact: tuple[bool, bool] = (False, False)
+        self._short = RunningWindow(self.config.filter_samples, GAUGE_COUNT)
+        self._long = RunningWindow(self.config.location_filter_samples, GAUGE_COUNT)
+        self._long_contact: tuple[bool, bool] = (False, False)  # the state _long started in
         self._previous: np.ndarray | None = None
-        self._same_count = np.zeros(STRAIN_CHANNELS, dtype=int)
+        self._same_count = np.zeros(GAUGE_COUNT, dtype=int)
         self._last_result: ContactResult | None = None
         self._stamp_s = 0.0
         self._samples = 0
@@ -230,14 +254,14 @@ class ContactEstimator:
     # Input checks ------------------------------------------------------------------------
 
     def _check_input(self, raw: np.ndarray, saturated) -> str | None:
-        if raw.shape != (STRAIN_CHANNELS,):
-            return f'expected {STRAIN_CHANNELS} strains, got shape {raw.shape}'
+        if raw.shape != (GAUGE_COUNT,):
+            return f'expected {GAUGE_COUNT} strains, got shape {raw.shape}'
         bad = np.nonzero(~np.isfinite(raw))[0]
         if bad.size:
             return ', '.join(f'gauge {i + 1} reads {raw[i]}' for i in bad)
-        flags = np.zeros(STRAIN_CHANNELS, dtype=bool)
+        flags = np.zeros(GAUGE_COUNT, dtype=bool)
         if saturated is not None:
-            flags |= np.asarray(saturated, dtype=bool).reshape(-1)[:STRAIN_CHANNELS]
+            flags |= np.asarray(saturated, dtype=bool).reshape(-1)[:GAUGE_COUNT]
         level = self.config.validity.saturation_strain
         if level is not None:
             flags |= np.abs(raw) >= level
@@ -273,35 +297,21 @@ class ContactEstimator:
         if reason:
             return self._invalid(stamp_s, reason)
         self.zero.record(raw)
-        window = self._window
-        if len(window) == window.maxlen:
-            self._window_sum -= window[0]
-        window.append(raw)
-        self._window_sum += raw
-        self._window_updates += 1
-        if self._window_updates >= 1000:  # re-sum now and then against rounding drift
-            self._window_sum = np.sum(window, axis=0)
-            self._long_sum = np.sum(self._long, axis=0) if self._long else np.zeros(8)
-            self._window_updates = 0
-        mean_raw = self._window_sum / len(window)
+        self._short.append(raw)
+        mean_raw = self._short.mean()
         eps = mean_raw - self.zero.offsets
         fz = finger_holding_forces_n(self.sections, eps)
         contact = self.detector.update(fz)
         self.zero.track(stamp_s, mean_raw, contact[0] or contact[1])
-        if contact != self._long_contact:
-            self._long.clear()
-            self._long_sum = np.zeros(STRAIN_CHANNELS)
+        if contact != self._long_contact:  # restart the location window at every change
+            self._long.reset()
             self._long_contact = contact
-        long = self._long
         if contact[0] or contact[1]:
-            if len(long) == long.maxlen:
-                self._long_sum -= long[0]
-            long.append(raw)
-            self._long_sum += raw
-            eps_long = self._long_sum / len(long) - self.zero.offsets
+            self._long.append(raw)
+            eps_long = self._long.mean() - self.zero.offsets
         else:
             eps_long = eps
-        windows = (eps, len(window), eps_long, max(len(long), 1))
+        windows = (eps, len(self._short), eps_long, max(len(self._long), 1))
         if contact[0] and contact[1]:
             result = self._both(stamp_s, windows, opening_m)
         else:
@@ -313,10 +323,8 @@ class ContactEstimator:
         """Zero the gauges on the last readings; refused with a reason while in contact."""
         ok, message = self.zero.tare(self._stamp_s, tuple(self.detector.in_contact))
         if ok:
-            self._window.clear()
-            self._window_sum = np.zeros(STRAIN_CHANNELS)
-            self._long.clear()
-            self._long_sum = np.zeros(STRAIN_CHANNELS)
+            self._short.reset()
+            self._long.reset()
         return ok, message
 
     def diagnostics(self) -> EstimatorDiagnostics:
@@ -410,90 +418,101 @@ class ContactEstimator:
             model_name='single-finger model (F_x = F_y = 0 assumed)',
         )
 
-    def _model(self, eps, n_short, eps_long, n_long):
+    def _model(self, eps, n_short, eps_long, n_long) -> PairEstimate:
         """Method "model": holding force from the short window, the rest from the long one."""
         solver = self.solver
-        fz, _, _, chi2, f1, f2 = solver.front_fit(eps.tolist(), 1.0 / n_short)
+        short = solver.front_fit(eps.tolist(), 1.0 / n_short)
+        f1, f2 = short.finger_force_z_n
         self._mismatch_n = f1 - f2
         holding_sd = self._holding_unit_sd / math.sqrt(n_short)
         long = eps_long.tolist()
-        if solver.front_fit(long, 1.0)[0] <= 0.0:  # a window just restarted on a noisy sample
-            locations = (np.zeros(2), np.zeros(2) + self.face.centre_y_m)
-            return ([0.0, 0.0, fz], [math.inf, math.inf, holding_sd], locations,
-                    (np.full(2, np.inf),) * 2, chi2, False, False)
+        if solver.front_fit(long, 1.0).force_z_n <= 0.0:  # window just restarted, noisy sample
+            return PairEstimate(
+                force1_n=np.array([0.0, 0.0, short.force_z_n]),
+                force_stddev_n=np.array([math.inf, math.inf, holding_sd]),
+                locations_m=(np.zeros(2), np.zeros(2) + self.face.centre_y_m),
+                location_stddevs_m=(np.full(2, np.inf),) * 2,
+                residual=short.chi2,
+                tangential_valid=False,
+                tangential_significant=False,
+            )
         sol = solver.solve(long, 1.0 / n_long)
         fx, fy, _, dx1, dy1, dx2, dy2 = sol.theta
         sd = sol.stddev
-        return (
-            [fx, fy, fz],
-            [sd[0], sd[1], holding_sd],
-            ((dx1, dy1), (dx2, dy2)),
-            ((sd[3], sd[4]), (sd[5], sd[6])),
-            chi2,
-            True,
-            bool(sol.significant),
+        return PairEstimate(
+            force1_n=np.array([fx, fy, short.force_z_n]),
+            force_stddev_n=np.array([sd[0], sd[1], holding_sd]),
+            locations_m=((dx1, dy1), (dx2, dy2)),
+            location_stddevs_m=((sd[3], sd[4]), (sd[5], sd[6])),
+            residual=short.chi2,
+            tangential_valid=True,
+            tangential_significant=bool(sol.significant),
+        )
+
+    def _decoupled(self, eps, n_short, eps_long, n_long) -> PairEstimate:
+        """Method "decoupled": eqs 4.45 and 5.49-5.51 per finger, F_x = F_y = 0 assumed."""
+        sigma = self.config.strain_sigma / math.sqrt(n_short)
+        sigma_long = self.config.strain_sigma / math.sqrt(n_long)
+        ests = [single_finger_estimate(self.sections, eps_long, i, sigma_long) for i in range(2)]
+        pair = finger_holding_forces_n(self.sections, eps)
+        self._mismatch_n = float(pair[0] - pair[1])
+        holding_sd = 0.5 * math.sqrt(2.0) * self._finger_fz_unit_sd / math.sqrt(n_short)
+        side = eps[[3, 7]] / sigma  # eq. 4.43 reads zero under F_x = F_y = 0
+        return PairEstimate(
+            force1_n=np.array([0.0, 0.0, 0.5 * float(pair[0] + pair[1])]),
+            force_stddev_n=np.array([math.inf, math.inf, holding_sd]),
+            locations_m=(ests[0].location_m, ests[1].location_m),
+            location_stddevs_m=(ests[0].location_stddev_m, ests[1].location_stddev_m),
+            residual=0.5 * float(side @ side),
+            tangential_valid=False,
+        )
+
+    def _network(self, eps, n_short, eps_long, n_long) -> PairEstimate:
+        """Method "nn": the network on the long window, its F_z on the short one."""
+        sigma = self.config.strain_sigma / math.sqrt(n_short)
+        sigma_long = self.config.strain_sigma / math.sqrt(n_long)
+        theta = self.network.predict(eps_long)
+        jacobian = self.network.jacobian(eps_long)
+        sd = sigma_long * np.sqrt(np.sum(jacobian * jacobian, axis=1))
+        fz = float(self.network.predict(eps)[2])
+        jacobian_z = self.network.jacobian(eps)[2]
+        holding_sd = float(sigma * np.sqrt(np.sum(jacobian_z * jacobian_z)))
+        pair = finger_holding_forces_n(self.sections, eps)
+        self._mismatch_n = float(pair[0] - pair[1])
+        return PairEstimate(
+            force1_n=np.array([theta[0], theta[1], fz]),
+            force_stddev_n=np.array([sd[0], sd[1], holding_sd]),
+            locations_m=(theta[3:5], theta[5:7]),
+            location_stddevs_m=(sd[3:5], sd[5:7]),
+            residual=0.0,  # the network has no residual; its sd covers noise, not model error
+            tangential_valid=True,
         )
 
     def _both(self, stamp_s, windows, opening_m) -> ContactResult:
-        eps, n_short, eps_long, n_long = windows
-        method = self.config.method
-        sigma = self.config.strain_sigma / math.sqrt(n_short)
-        sigma_long = self.config.strain_sigma / math.sqrt(n_long)
-        significant = None
-        if method == 'model':
-            (force1, force_sd, locations, location_sds, residual, tangential_valid,
-             significant) = self._model(eps, n_short, eps_long, n_long)
-            fz, holding_sd = force1[2], force_sd[2]
-        elif method == 'decoupled':
-            ests = [single_finger_estimate(self.sections, eps_long, i, sigma_long)
-                    for i in range(2)]
-            pair = finger_holding_forces_n(self.sections, eps)
-            fz = 0.5 * float(pair[0] + pair[1])
-            holding_sd = 0.5 * math.sqrt(2.0) * self._finger_fz_unit_sd / math.sqrt(n_short)
-            force1 = np.array([0.0, 0.0, fz])
-            force_sd = np.array([math.inf, math.inf, holding_sd])
-            locations = (ests[0].location_m, ests[1].location_m)
-            location_sds = (ests[0].location_stddev_m, ests[1].location_stddev_m)
-            side = eps[[3, 7]] / sigma  # eq. 4.43 reads zero under F_x = F_y = 0
-            residual = 0.5 * float(side @ side)
-            self._mismatch_n = float(pair[0] - pair[1])
-            tangential_valid = False
-        else:
-            theta = self.network.predict(eps_long)
-            jacobian = self.network.jacobian(eps_long)
-            sd = sigma_long * np.sqrt(np.sum(jacobian * jacobian, axis=1))
-            fz = float(self.network.predict(eps)[2])
-            jacobian_z = self.network.jacobian(eps)[2]
-            holding_sd = float(sigma * np.sqrt(np.sum(jacobian_z * jacobian_z)))
-            force1 = np.array([theta[0], theta[1], fz])
-            force_sd = np.array([sd[0], sd[1], holding_sd])
-            locations = (theta[3:5], theta[5:7])
-            location_sds = (sd[3:5], sd[5:7])
-            residual = 0.0  # the network has no residual; its sd covers noise, not model error
-            pair = finger_holding_forces_n(self.sections, eps)
-            self._mismatch_n = float(pair[0] - pair[1])
-            tangential_valid = True
-        force1 = np.asarray(force1, dtype=float)
+        estimate = self._pair_estimate(*windows)
+        force1 = estimate.force1_n
         forces = (force1, finger2_force(force1))
         fingers = tuple(
             _finger(
                 True,
                 forces[i],
-                force_sd,
-                self._face_location(locations[i]),
-                location_sds[i],
-                tangential_valid,
-                self._location_ok(fz, location_sds[i]),
+                estimate.force_stddev_n,
+                self._face_location(estimate.locations_m[i]),
+                estimate.location_stddevs_m[i],
+                estimate.tangential_valid,
+                self._location_ok(estimate.holding_force_n, estimate.location_stddevs_m[i]),
             )
             for i in range(2)
         )
-        names = {
-            'model': 'beam model',
-            'decoupled': 'decoupled model (F_x = F_y = 0)',
-            'nn': 'network',
-        }
         return self._finish(
-            stamp_s, fingers, fz, holding_sd, residual, opening_m, names[method], significant
+            stamp_s,
+            fingers,
+            estimate.holding_force_n,
+            estimate.force_stddev_n[2],
+            estimate.residual,
+            opening_m,
+            _MODEL_NAMES[self.config.method],
+            estimate.tangential_significant,
         )
 
     def _finish(

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import pathlib
 import sys
-import time
 from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
@@ -47,10 +46,12 @@ from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from std_srvs.srv import Trigger
 
-from gripper_driver.description import GripperDescription, ParameterSpec
-from gripper_driver.diagnostics import publish_status
-from gripper_driver.node_runner import run_node
-from gripper_driver.parameters import DeclaredParameters, ParameterError
+from gripper_common.diagnostics import publish_status
+from gripper_common.node_runner import run_node
+from gripper_common.parameters import DeclaredParameters, ParameterError
+from gripper_common.rates import RateWindow
+from gripper_common.stamps import header_stamp_s
+from gripper_description.description import GripperDescription, ParameterSpec
 from gripper_estimation.contact_detection import ContactDetectionConfig
 from gripper_estimation.estimator import (
     METHODS,
@@ -63,7 +64,6 @@ from gripper_estimation.messages import (
     estimate_message,
     invalid_estimate,
     sample_inputs,
-    stamp_seconds,
     wrench_messages,
 )
 from gripper_estimation.neural import DEFAULT_MODEL_FILE, ModelFileError, OneHiddenLayerNetwork
@@ -177,8 +177,7 @@ class EstimatorNode(Node):
         self._inputs = self._estimates = 0
         self._invalid_count = 0
         self._last_invalid_reason = ''
-        self._window_start_s = time.monotonic()
-        self._window_inputs = self._window_estimates = 0
+        self._rates = RateWindow('input', 'estimate')
         self.add_on_set_parameters_callback(self._check_parameters)
         self.parameters.on_change(self._record_parameters)
 
@@ -240,7 +239,7 @@ class EstimatorNode(Node):
     # the sample loop ----------------------------------------------------------------------
     def _on_sensors(self, message: SensorReadings) -> None:
         self._inputs += 1
-        self._window_inputs += 1
+        self._rates.count('input')
         if self._pending_config is not None:
             self._apply_pending_config()
         if message.fault:
@@ -250,7 +249,7 @@ class EstimatorNode(Node):
             result = None
         else:
             strain, opening_m, saturated = sample_inputs(message, self.description.bridge)
-            result = self.core.update(stamp_seconds(message.header.stamp), strain, opening_m,
+            result = self.core.update(header_stamp_s(message), strain, opening_m,
                                       saturated)
             estimate = estimate_message(result, message.header)
         if not estimate.valid:
@@ -261,7 +260,7 @@ class EstimatorNode(Node):
         self.contact_pub.publish(estimate)
         self._last_estimate = estimate
         self._estimates += 1
-        self._window_estimates += 1
+        self._rates.count('estimate')
         if result is not None and result.valid:
             frames = (self.parameters['finger1_frame_id'], self.parameters['finger2_frame_id'])
             for publisher, wrench in zip(
@@ -280,11 +279,8 @@ class EstimatorNode(Node):
 
     # diagnostics --------------------------------------------------------------------------
     def _publish_diagnostics(self) -> None:
-        now_s = time.monotonic()
-        elapsed_s = max(now_s - self._window_start_s, 1e-9)
-        input_rate_hz = self._window_inputs / elapsed_s
-        estimate_rate_hz = self._window_estimates / elapsed_s
-        self._window_start_s, self._window_inputs, self._window_estimates = now_s, 0, 0
+        rates_hz = self._rates.rates_hz()
+        input_rate_hz, estimate_rate_hz = rates_hz['input'], rates_hz['estimate']
         core = self.core.diagnostics()
         tare_state = ('not tared' if core.tare_stamp_s is None
                       else f'tared at t={core.tare_stamp_s:.3f} s')

@@ -13,7 +13,7 @@ import sys
 
 import numpy as np
 
-from gripper_driver.description import GripperDescription
+from gripper_description.description import GripperDescription
 from gripper_estimation.beam import BeamSections
 from gripper_estimation.inverse import PARAMETER_NAMES, FaceExtent, full_inverse
 from gripper_estimation.neural import DEFAULT_MODEL_FILE, ModelFileError, OneHiddenLayerNetwork

@@ -26,10 +26,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
-from gripper_driver.description import BeamParams
+from gripper_description.description import BeamParams
 from gripper_estimation.beam import (
     BeamSections,
     finger2_force,
@@ -144,8 +145,9 @@ def closed_form_parameters(
     solver = ContactSolver(sections, 1.0)
     columns = np.moveaxis(eps, -1, 0)
     with np.errstate(divide='ignore', invalid='ignore'):
-        fz, m1, m2 = solver.front_fit(columns, 1.0)[:3]
-        fz = np.where(fz > 0.0, fz, np.nan)
+        front = solver.front_fit(columns, 1.0)
+        fz = np.where(front.force_z_n > 0.0, front.force_z_n, np.nan)
+        m1, m2 = front.m1, front.m2
         small, large, clamped = solver.tangential_roots(fz, m1, m2, columns[3], columns[7])
         if face is not None:
             off = [
@@ -164,16 +166,231 @@ def closed_form_parameters(
     return theta, clamped, ambiguous
 
 
-def _sqrt(value):
-    """Square root of a float or an array (floats stay floats: the per-sample path)."""
-    return math.sqrt(value) if isinstance(value, float) else np.sqrt(value)
+# Floats or arrays -------------------------------------------------------------------------
+# The solver's algebra is written once in + - * / and abs, which Python floats and numpy
+# arrays share. The few steps that differ (sqrt, the element-wise choice between ML and MAP,
+# stripping numpy scalars, the final broadcast) go through one of these two namespaces,
+# chosen once per call by _arithmetic. Floats keep the per-sample path (the estimator's)
+# free of numpy's per-operation overhead: the same algebra on numpy scalars takes about
+# twice as long per sample, on a batch of one more than ten times as long.
 
 
-def _select(condition, if_true, if_false):
-    """``if_true`` where ``condition`` else ``if_false``, for a bool or a bool array."""
-    if isinstance(condition, (bool, np.bool_)):
+class _FloatArithmetic:
+    """One sample as Python floats."""
+
+    sqrt = staticmethod(math.sqrt)
+    native = staticmethod(float)
+
+    @staticmethod
+    def select(condition, if_true, if_false):
         return if_true if condition else if_false
-    return np.where(condition, if_true, if_false)
+
+    @staticmethod
+    def shaped(values: tuple, like) -> tuple:
+        return values
+
+
+class _ArrayArithmetic:
+    """A batch as numpy arrays, element by element."""
+
+    sqrt = staticmethod(np.sqrt)
+
+    @staticmethod
+    def native(value):
+        return value
+
+    @staticmethod
+    def select(condition, if_true, if_false):
+        """np.where leaf by leaf through equally nested tuples (NamedTuples keep their type)."""
+        if not isinstance(if_true, tuple):
+            return np.where(condition, if_true, if_false)
+        picked = [_ArrayArithmetic.select(condition, a, b)
+                  for a, b in zip(if_true, if_false, strict=True)]
+        return if_true._make(picked) if hasattr(if_true, '_make') else tuple(picked)
+
+    @staticmethod
+    def shaped(values: tuple, like) -> tuple:
+        return tuple(np.broadcast_to(v, np.shape(like)) for v in values)
+
+
+def _arithmetic(sample) -> type[_FloatArithmetic] | type[_ArrayArithmetic]:
+    """Floats for a float sample (np.float64 included), arrays otherwise."""
+    return _FloatArithmetic if isinstance(sample, float) else _ArrayArithmetic
+
+
+# 2x2 algebra: general matrices as (a11, a12, a21, a22), symmetric ones as (s11, s12, s22) ----
+
+
+def _inverse_2x2(a: tuple) -> tuple:
+    a11, a12, a21, a22 = a
+    det = a11 * a22 - a12 * a21
+    return a22 / det, -a12 / det, -a21 / det, a11 / det
+
+
+def _inverse_symmetric(s: tuple) -> tuple:
+    s11, s12, s22 = s
+    det = s11 * s22 - s12 * s12
+    return s22 / det, -s12 / det, s11 / det
+
+
+def _congruence(a: tuple, s: tuple) -> tuple:
+    """A S A' (symmetric) for a general A and a symmetric S."""
+    a11, a12, a21, a22 = a
+    s11, s12, s22 = s
+    return (
+        a11 * a11 * s11 + 2.0 * a11 * a12 * s12 + a12 * a12 * s22,
+        a11 * a21 * s11 + (a11 * a22 + a12 * a21) * s12 + a12 * a22 * s22,
+        a21 * a21 * s11 + 2.0 * a21 * a22 * s12 + a22 * a22 * s22,
+    )
+
+
+def _mahalanobis_squared(u: tuple, s: tuple):
+    """u' S^-1 u for a 2-vector u and a symmetric S."""
+    u1, u2 = u
+    s11, s12, s22 = s
+    return (u1 * u1 * s22 - 2.0 * u1 * u2 * s12 + u2 * u2 * s11) / (s11 * s22 - s12 * s12)
+
+
+# Intermediate results of ContactSolver -----------------------------------------------------
+
+
+class FrontFit(NamedTuple):
+    """:meth:`ContactSolver.front_fit`: the front gauges after the consistency projection.
+
+    ``force_z_n`` F_z (eq. 4.45 of both fingers, inverse-variance mean); ``m1``, ``m2`` the
+    lower gauges after the projection, m_i = F_z d_yi / S + c F_y; ``chi2`` the projection's
+    chi^2 (1 dof); ``finger_force_z_n`` each finger's own eq. 4.45 before the projection.
+    """
+
+    force_z_n: object
+    m1: object
+    m2: object
+    chi2: object
+    finger_force_z_n: tuple
+
+
+class _SideQuadratic(NamedTuple):
+    """a2' F_x^2 + a1' F_x - t = 0 from the side gauges (:meth:`ContactSolver.tangential_roots`)."""
+
+    spread: object  # a1 - a2
+    total: object  # s = eps4 + eps8
+    difference: object  # t = eps4 - eps8
+    quad: object  # a2'
+    lin: object  # a1'
+    root: object  # sqrt(discriminant), the discriminant clamped at 0
+    clamped: object  # the discriminant was < 0 (no real root)
+    rho: float  # 1 / A
+
+    def small_fx(self):
+        """The physical root, 2 t / (a1' + sqrt(a1'^2 + 4 a2' t)) (no cancellation)."""
+        return 2.0 * self.difference / (self.lin + self.root)
+
+    def large_fx(self):
+        """The other root, -(a1' + sqrt(...)) / (2 a2'); inf where a2' = 0 (arrays)."""
+        with np.errstate(divide='ignore', invalid='ignore'):
+            return np.where(self.quad != 0.0, -(self.lin + self.root) / (2.0 * self.quad), np.inf)
+
+    def fy(self, fx):
+        """F_y = A (s - F_x (a1 - a2)) / 2 for a root F_x."""
+        return 0.5 * (self.total - fx * self.spread) / self.rho
+
+
+class _SideLinearisation(NamedTuple):
+    """The side equations at one (F_x, F_y): :meth:`_SideGauges.at`."""
+
+    residual: tuple  # (eps4 - g4, eps8 - g8)
+    jacobian: tuple  # J = d(g4, g8) / d(F_x, F_y), general 2x2
+    noise: tuple  # M = V + K C_f K', symmetric: the gauges' and the front fit's noise in g
+    front_coupling: tuple  # K C_f: rows g4, g8 over (F_z, m1, m2)
+
+
+class _Tangential(NamedTuple):
+    """A tangential estimate (ML or MAP) and what the location covariances need from it."""
+
+    force_n: tuple  # (F_x, F_y)
+    covariance: tuple  # (var F_x, cov, var F_y)
+    gain: tuple  # G = d(F_x, F_y) / d(eps4, eps8), general 2x2
+    front_coupling: tuple  # K C_f where G was taken
+
+
+class _SideGauges:
+    """The side gauges' equations in (F_x, F_y) for one front fit (or a batch of them):
+
+        g4 =  F_x (a1 - beta F_y) + rho F_y,   g8 = -F_x (a2 - beta F_y) + rho F_y,
+
+    with a_i = m_i / F_z + d14 / S, beta = c / F_z, rho = 1 / A: the side-gauge rows of
+    eqs 4.34-4.44 (SPEC §6) written in m_i (:class:`ContactSolver`).
+    """
+
+    __slots__ = ('eps', 'a', 'm', 'beta', 'rho', 'c', 'inv_fz', 'front_cov', 'variance')
+
+    def __init__(self, solver: ContactSolver, front: FrontFit, front_cov, eps48, var48):
+        fz = front.force_z_n
+        self.eps, self.variance, self.front_cov = eps48, var48, front_cov
+        self.a = (front.m1 / fz + solver.h, front.m2 / fz + solver.h)
+        self.m = (front.m1, front.m2)
+        self.beta, self.rho, self.c = solver.c / fz, solver.rho, solver.c
+        self.inv_fz = 1.0 / fz
+
+    def at(self, fx, fy) -> _SideLinearisation:
+        """Residual, Jacobian J and noise M = V + K C_f K' at (F_x, F_y).
+
+        K = d(g4, g8) / d(F_z, m1, m2) carries the front fit's covariance C_f into the side
+        equations; V = diag(var eps4, var eps8).
+        """
+        (e4, e8), (a1, a2), (m1, m2) = self.eps, self.a, self.m
+        beta, rho, c, inv_fz = self.beta, self.rho, self.c, self.inv_fz
+        czz, cz1, cz2, c11, c12, c22 = self.front_cov
+        r4 = e4 - (fx * (a1 - beta * fy) + rho * fy)
+        r8 = e8 - (-fx * (a2 - beta * fy) + rho * fy)
+        j11, j12 = a1 - beta * fy, rho - beta * fx
+        j21, j22 = beta * fy - a2, rho + beta * fx
+        k4z, k41 = -fx * (m1 - c * fy) * inv_fz * inv_fz, fx * inv_fz  # K, row g4 (no m2)
+        k8z, k82 = fx * (m2 - c * fy) * inv_fz * inv_fz, -fx * inv_fz  # K, row g8 (no m1)
+        kc4 = (k4z * czz + k41 * cz1, k4z * cz1 + k41 * c11, k4z * cz2 + k41 * c12)
+        kc8 = (k8z * czz + k82 * cz2, k8z * cz1 + k82 * c12, k8z * cz2 + k82 * c22)
+        m44 = self.variance[0] + kc4[0] * k4z + kc4[1] * k41
+        m88 = self.variance[1] + kc8[0] * k8z + kc8[2] * k82
+        m48 = kc4[0] * k8z + kc4[2] * k82
+        return _SideLinearisation((r4, r8), (j11, j12, j21, j22), (m44, m48, m88), (kc4, kc8))
+
+
+def _significance(force_n: tuple, at: _SideLinearisation, sqrt):
+    """Mahalanobis distance of the ML F_t from 0: sqrt(F_t' C^-1 F_t), C = J^-1 M J^-T.
+
+    Evaluated as u' M^-1 u with u = J F_t; 2 dof.
+    """
+    fx, fy = force_n
+    j11, j12, j21, j22 = at.jacobian
+    d2 = _mahalanobis_squared((j11 * fx + j12 * fy, j21 * fx + j22 * fy), at.noise)
+    return sqrt(0.5 * (d2 + abs(d2)))  # clamps a rounding-negative d2 at 0
+
+
+def _cross_covariance(tangential: _Tangential) -> tuple[tuple, tuple]:
+    """cov(F_x, (F_z, m1, m2)) and cov(F_y, (F_z, m1, m2)) = -G K C_f.
+
+    The tangential estimate moves by G times the side residual, which moves by -K per unit of
+    the front fit.
+    """
+    g11, g12, g21, g22 = tangential.gain
+    kc4, kc8 = tangential.front_coupling
+    cross_x = tuple(-(g11 * a + g12 * b) for a, b in zip(kc4, kc8, strict=True))
+    cross_y = tuple(-(g21 * a + g22 * b) for a, b in zip(kc4, kc8, strict=True))
+    return cross_x, cross_y
+
+
+def _propagate(gradient: tuple, variances: tuple, covariances: tuple, independent=0.0):
+    """g' C g for g = (g_z, g_m, g_t) over (F_z, m_i, F_t), plus an independent term.
+
+    ``variances`` = (var F_z, var m_i, var F_t), ``covariances`` = (cov(F_z, m_i),
+    cov(F_z, F_t), cov(m_i, F_t)); ``independent`` = g_e^2 var eps_e of a gauge that enters
+    only here (the 45-degree gauge of d_x).
+    """
+    gz, gm, gt = gradient
+    czz, cmm, ctt = variances
+    czm, czt, cmt = covariances
+    return (gz * gz * czz + gm * gm * cmm + gt * gt * ctt + independent
+            + 2.0 * (gz * gm * czm + gz * gt * czt + gm * gt * cmt))
 
 
 @dataclass(frozen=True)
@@ -228,7 +445,8 @@ class ContactSolver:
 
     Covariances are linear propagation through the closed forms (posterior H^-1 for the MAP
     tangential part), checked against (J' W J + P)^-1 of the forward model in the tests. All
-    arithmetic works on floats (one sample, no numpy overhead) and on arrays (batched).
+    arithmetic works on floats (one sample, no numpy overhead) and on arrays (batched); the
+    choice is made once per call (:func:`_arithmetic`).
     """
 
     def __init__(
@@ -269,31 +487,44 @@ class ContactSolver:
         self.front_map = rows
         front = rows @ np.diag(v) @ rows.T
         self.front_covariance = tuple(tuple(float(x) for x in row) for row in front)
+        f = self.front_covariance  # its upper triangle, the order the solver unpacks
+        self._front_upper = (f[0][0], f[0][1], f[0][2], f[1][1], f[1][2], f[2][2])
 
     # Pieces (also used by closed_form_parameters) ------------------------------------------
 
-    def front_fit(self, eps, scale):
-        """(F_z, m1, m2, chi^2, F_z of finger 1, F_z of finger 2) from the front gauges.
+    def front_fit(self, eps, scale) -> FrontFit:
+        """Projection onto the consistency constraint n . eps = 0 (:data:`CONSISTENCY_VECTOR`).
 
         F_z is the inverse-variance mean of the two fingers' eq. 4.45; m1 = eps1 + g1 (d1 - d2),
         m2 = eps5 - g5 (d1 - d2), with d_i the upper-minus-lower difference of finger i and
-        g = variance of the lower gauge / var(d1 - d2): the weighted projection onto the one
-        linear identity of the model (:data:`CONSISTENCY_VECTOR`).
+        g = variance of the lower gauge / var(d1 - d2); chi^2 = (d1 - d2)^2 / var(d1 - d2).
+        ``eps`` is indexable by gauge (8 floats, or 8 arrays); ``scale`` multiplies the variances.
         """
         e1, e2, e5, e6 = eps[0], eps[1], eps[4], eps[5]
-        f1 = holding_force_n(self.sections, e1, e2)
-        f2 = holding_force_n(self.sections, e5, e6)
-        if isinstance(e1, float):
-            f1, f2 = float(f1), float(f2)
+        native = _arithmetic(e1).native
+        f1 = native(holding_force_n(self.sections, e1, e2))
+        f2 = native(holding_force_n(self.sections, e5, e6))
         mismatch = (e2 - e1) - (e6 - e5)
         fz = self.weights[0] * f1 + self.weights[1] * f2
         m1 = e1 + self.gains[0] * mismatch
         m2 = e5 - self.gains[1] * mismatch
         chi2 = mismatch * mismatch / (self.mismatch_variance * scale)
-        return fz, m1, m2, chi2, f1, f2
+        return FrontFit(fz, m1, m2, chi2, (f1, f2))
+
+    def _side_quadratic(self, fz, m1, m2, e4, e8, sqrt) -> _SideQuadratic:
+        """The side gauges as a quadratic in F_x given (F_z, m1, m2) (:meth:`tangential_roots`)."""
+        a1 = m1 / fz + self.h
+        a2 = m2 / fz + self.h
+        beta_a = self.c / (fz * self.rho)
+        total, difference = e4 + e8, e4 - e8
+        quad = beta_a * (a1 - a2)
+        lin = a1 + a2 - beta_a * total
+        disc = lin * lin + 4.0 * quad * difference
+        root = sqrt(0.5 * (disc + abs(disc)))
+        return _SideQuadratic(a1 - a2, total, difference, quad, lin, root, disc < 0.0, self.rho)
 
     def tangential_roots(self, fz, m1, m2, e4, e8):
-        """Both exact solutions (F_x, F_y) of the side gauges given (F_z, m1, m2).
+        """Both exact solutions (F_x, F_y) of the side gauges given (F_z, m1, m2) (arrays).
 
         With a_i = m_i / F_z + d14 / S, beta = c / F_z, s = eps4 + eps8, t = eps4 - eps8:
         F_y = A (s - F_x (a1 - a2)) / 2 and a2' F_x^2 + a1' F_x - t = 0 with
@@ -302,25 +533,11 @@ class ContactSolver:
         (the other comes with |F_y| of the order of F_z and d_y far off the face).
         Returns (small root, large root, clamped): clamped where the discriminant was < 0.
         """
-        a1 = m1 / fz + self.h
-        a2 = m2 / fz + self.h
-        beta_a = self.c / (fz * self.rho)
-        total, difference = e4 + e8, e4 - e8
-        quad = beta_a * (a1 - a2)
-        lin = a1 + a2 - beta_a * total
-        disc = lin * lin + 4.0 * quad * difference
-        clamped = disc < 0.0
-        root = _sqrt(0.5 * (disc + abs(disc)))
-        fx_small = 2.0 * difference / (lin + root)
-        fy_small = 0.5 * (total - fx_small * (a1 - a2)) / self.rho
-        if isinstance(quad, float):
-            fx_large = -(lin + root) / (2.0 * quad) if quad != 0.0 else math.inf
-        else:
-            with np.errstate(divide='ignore', invalid='ignore'):
-                fx_large = np.where(quad != 0.0, -(lin + root) / (2.0 * quad), np.inf)
+        quadratic = self._side_quadratic(fz, m1, m2, e4, e8, np.sqrt)
+        small, large = quadratic.small_fx(), quadratic.large_fx()
         with np.errstate(invalid='ignore'):
-            fy_large = 0.5 * (total - fx_large * (a1 - a2)) / self.rho
-        return (fx_small, fy_small), (fx_large, fy_large), clamped
+            return ((small, quadratic.fy(small)), (large, quadratic.fy(large)),
+                    quadratic.clamped)
 
     def heights_m(self, fz, m1, m2, fy):
         """d_y1, d_y2 = S (m_i - c F_y) / F_z."""
@@ -342,124 +559,121 @@ class ContactSolver:
 
         ``scale`` multiplies every gauge variance (1 / window length for averaged strains).
         F_z must be > 0 (the caller checks contact first; batched rows with F_z <= 0 give NaN).
+
+        Steps: the front fit, i.e. F_z (eq. 4.45) and the projection onto n . eps = 0
+        (:meth:`front_fit`); the ML tangential force from the side gauges and its significance
+        (:meth:`_ml_tangential`, :func:`_significance`); the MAP one under the prior
+        (:meth:`_map_tangential`); the choice between them; d_x, d_y from the closed forms
+        (:meth:`parameters`) and all standard deviations (:meth:`_location_variances`).
         """
-        if isinstance(eps, np.ndarray):
-            eps = np.moveaxis(eps, -1, 0)
-        e3, e4, e7, e8 = eps[2], eps[3], eps[6], eps[7]
-        fz, m1, m2, chi2 = self.front_fit(eps, scale)[:4]
-        czz, cz1, cz2 = (x * scale for x in self.front_covariance[0])
-        c11, c12 = (x * scale for x in self.front_covariance[1][1:])
-        c22 = self.front_covariance[2][2] * scale
-        v3, v4, v7, v8 = (self.variance[i] * scale for i in (2, 3, 6, 7))
-        a1 = m1 / fz + self.h
-        a2 = m2 / fz + self.h
-        beta, rho = self.c / fz, self.rho
-        inv_fz = 1.0 / fz
-
-        def side(fx, fy):
-            """Residual, Jacobian (2x2) and effective covariance M of the side equations."""
-            r4 = e4 - (fx * (a1 - beta * fy) + rho * fy)
-            r8 = e8 - (-fx * (a2 - beta * fy) + rho * fy)
-            j11, j12 = a1 - beta * fy, rho - beta * fx
-            j21, j22 = beta * fy - a2, rho + beta * fx
-            # K = d(g4, g8) / d(F_z, m1, m2): the front fit's uncertainty seen by the side gauges
-            k4z = -fx * (m1 - self.c * fy) * inv_fz * inv_fz
-            k41 = fx * inv_fz
-            k8z = fx * (m2 - self.c * fy) * inv_fz * inv_fz
-            k82 = -fx * inv_fz
-            kc4 = (k4z * czz + k41 * cz1, k4z * cz1 + k41 * c11, k4z * cz2 + k41 * c12)
-            kc8 = (k8z * czz + k82 * cz2, k8z * cz1 + k82 * c12, k8z * cz2 + k82 * c22)
-            m44 = v4 + kc4[0] * k4z + kc4[1] * k41
-            m88 = v8 + kc8[0] * k8z + kc8[2] * k82
-            m48 = kc4[0] * k8z + kc4[2] * k82
-            return (r4, r8), (j11, j12, j21, j22), (m44, m48, m88), (kc4, kc8)
-
-        # ML: the exact small root; its covariance J^-1 M J^-T and the significance test.
-        (fx_ml, fy_ml), _, clamped = self.tangential_roots(fz, m1, m2, e4, e8)
-        _, (j11, j12, j21, j22), (m44, m48, m88), kc_ml = side(fx_ml, fy_ml)
-        det = j11 * j22 - j12 * j21
-        i11, i12, i21, i22 = j22 / det, -j12 / det, -j21 / det, j11 / det
-        ml_xx = i11 * i11 * m44 + 2.0 * i11 * i12 * m48 + i12 * i12 * m88
-        ml_xy = i11 * i21 * m44 + (i11 * i22 + i12 * i21) * m48 + i12 * i22 * m88
-        ml_yy = i21 * i21 * m44 + 2.0 * i21 * i22 * m48 + i22 * i22 * m88
-        u4 = j11 * fx_ml + j12 * fy_ml
-        u8 = j21 * fx_ml + j22 * fy_ml
-        m_det = m44 * m88 - m48 * m48
-        d2 = (u4 * u4 * m88 - 2.0 * u4 * u8 * m48 + u8 * u8 * m44) / m_det
-        significance = _sqrt(0.5 * (d2 + abs(d2)))
+        eps = np.moveaxis(eps, -1, 0) if isinstance(eps, np.ndarray) else eps
+        arithmetic = _arithmetic(eps[0])
+        front = self.front_fit(eps, scale)
+        front_cov = tuple(x * scale for x in self._front_upper)
+        variance = [v * scale for v in self.variance]
+        side = _SideGauges(self, front, front_cov, (eps[3], eps[7]), (variance[3], variance[7]))
+        ml, ml_at, clamped = self._ml_tangential(front, side, eps, arithmetic.sqrt)
+        significance = _significance(ml.force_n, ml_at, arithmetic.sqrt)
         significant = significance > self.significance_k
-
-        # MAP under the prior: Gauss-Newton from F_t = 0 with weight M^-1; posterior H^-1.
-        p = self.prior_precision
-        fx, fy = 0.0 * fz, 0.0 * fz
-        for _ in range(max(map_iterations, 1)):
-            (r4, r8), (j11, j12, j21, j22), (m44, m48, m88), kc_map = side(fx, fy)
-            m_det = m44 * m88 - m48 * m48
-            w44, w48, w88 = m88 / m_det, -m48 / m_det, m44 / m_det
-            # J' W
-            a11 = j11 * w44 + j21 * w48
-            a12 = j11 * w48 + j21 * w88
-            a21 = j12 * w44 + j22 * w48
-            a22 = j12 * w48 + j22 * w88
-            h11 = a11 * j11 + a12 * j21 + p
-            h12 = a11 * j12 + a12 * j22
-            h22 = a21 * j12 + a22 * j22 + p
-            g1 = a11 * r4 + a12 * r8 - p * fx
-            g2 = a21 * r4 + a22 * r8 - p * fy
-            h_det = h11 * h22 - h12 * h12
-            fx = fx + (h22 * g1 - h12 * g2) / h_det
-            fy = fy + (h11 * g2 - h12 * g1) / h_det
-        map_xx, map_xy, map_yy = h22 / h_det, -h12 / h_det, h11 / h_det
-        # Gain of the MAP estimate w.r.t. the side equations: H^-1 J' W.
-        map_gain = (
-            map_xx * a11 + map_xy * a21, map_xx * a12 + map_xy * a22,
-            map_xy * a11 + map_yy * a21, map_xy * a12 + map_yy * a22,
+        estimate = arithmetic.select(
+            significant, ml, self._map_tangential(side, front.force_z_n, map_iterations)
+        )
+        theta = self.parameters(
+            front.force_z_n, front.m1, front.m2, *estimate.force_n, eps[2], eps[6]
+        )
+        variances = self._location_variances(front, front_cov, estimate, theta,
+                                             (variance[2], variance[6]))
+        cxx, _, cyy = estimate.covariance
+        stddev = tuple(arithmetic.sqrt(abs(v)) for v in (cxx, cyy, front_cov[0], *variances))
+        return ContactSolution(
+            theta=theta,
+            stddev=arithmetic.shaped(stddev, front.force_z_n),
+            ml_tangential_n=ml.force_n,
+            ml_tangential_covariance=ml.covariance,
+            significance=significance,
+            significant=significant,
+            chi2=front.chi2,
+            no_real_root=clamped,
         )
 
-        fx = _select(significant, fx_ml, fx)
-        fy = _select(significant, fy_ml, fy)
-        cxx = _select(significant, ml_xx, map_xx)
-        cyy = _select(significant, ml_yy, map_yy)
-        gain = tuple(_select(significant, a, b) for a, b in zip(
-            (i11, i12, i21, i22), map_gain, strict=True))
-        kc4 = tuple(_select(significant, a, b) for a, b in zip(kc_ml[0], kc_map[0], strict=True))
-        kc8 = tuple(_select(significant, a, b) for a, b in zip(kc_ml[1], kc_map[1], strict=True))
-        # cov((F_x, F_y), (F_z, m1, m2)) = -G K C_f
-        cross_x = tuple(-(gain[0] * kc4[j] + gain[1] * kc8[j]) for j in range(3))
-        cross_y = tuple(-(gain[2] * kc4[j] + gain[3] * kc8[j]) for j in range(3))
+    def _ml_tangential(self, front: FrontFit, side: _SideGauges, eps, sqrt):
+        """ML (F_x, F_y): the side equations solved exactly (small root), C = J^-1 M J^-T.
 
-        theta = self.parameters(fz, m1, m2, fx, fy, e3, e7)
+        Returns the estimate, the side equations linearised there, and the no-real-root flag.
+        """
+        fz, m1, m2 = front.force_z_n, front.m1, front.m2
+        quadratic = self._side_quadratic(fz, m1, m2, eps[3], eps[7], sqrt)
+        fx = quadratic.small_fx()
+        fy = quadratic.fy(fx)
+        at = side.at(fx, fy)
+        gain = _inverse_2x2(at.jacobian)
+        estimate = _Tangential((fx, fy), _congruence(gain, at.noise), gain, at.front_coupling)
+        return estimate, at, quadratic.clamped
+
+    def _map_tangential(self, side: _SideGauges, fz, iterations: int) -> _Tangential:
+        """MAP (F_x, F_y) under the prior N(0, sigma_t^2 I): Gauss-Newton from F_t = 0.
+
+        Minimises r' W r + p |F_t|^2 over the side residuals r, W = M^-1, p = 1 / sigma_t^2.
+        Posterior covariance H^-1 with H = J' W J + p I, and the estimate's gain on the side
+        gauges H^-1 J' W, both at the last linearisation point.
+        """
+        fx, fy = 0.0 * fz, 0.0 * fz
+        for _ in range(max(iterations, 1)):
+            at = side.at(fx, fy)
+            jtw, hessian, (fx, fy) = self._gauss_newton_step(at, fx, fy)
+        covariance = _inverse_symmetric(hessian)
+        xx, xy, yy = covariance
+        a11, a12, a21, a22 = jtw
+        gain = (xx * a11 + xy * a21, xx * a12 + xy * a22, xy * a11 + yy * a21, xy * a12 + yy * a22)
+        return _Tangential((fx, fy), covariance, gain, at.front_coupling)
+
+    def _gauss_newton_step(self, at: _SideLinearisation, fx, fy):
+        """F_t += H^-1 (J' W r - p F_t) with H = J' W J + p I. Returns J' W, H and the new F_t."""
+        p = self.prior_precision
+        r4, r8 = at.residual
+        j11, j12, j21, j22 = at.jacobian
+        w44, w48, w88 = _inverse_symmetric(at.noise)
+        a11 = j11 * w44 + j21 * w48  # A = J' W
+        a12 = j11 * w48 + j21 * w88
+        a21 = j12 * w44 + j22 * w48
+        a22 = j12 * w48 + j22 * w88
+        h11 = a11 * j11 + a12 * j21 + p  # H = A J + p I
+        h12 = a11 * j12 + a12 * j22
+        h22 = a21 * j12 + a22 * j22 + p
+        g1 = a11 * r4 + a12 * r8 - p * fx  # A r - p F_t
+        g2 = a21 * r4 + a22 * r8 - p * fy
+        h_det = h11 * h22 - h12 * h12
+        fx = fx + (h22 * g1 - h12 * g2) / h_det
+        fy = fy + (h11 * g2 - h12 * g1) / h_det
+        return (a11, a12, a21, a22), (h11, h12, h22), (fx, fy)
+
+    def _location_variances(self, front: FrontFit, front_cov, estimate: _Tangential, theta,
+                            var37) -> tuple:
+        """var d_x1, d_y1, d_x2, d_y2 by linear propagation through the closed forms:
+
+            d_yi = S (m_i - c F_y) / F_z                          over (F_z, m_i, F_y)
+            d_x1 = T (m1 + F_z d13 / S - q F_x - 2 eps3) / F_z    over (F_z, m1, F_x; eps3)
+            d_x2 = T (2 eps7 - m2 - F_z d13 / S - q F_x) / F_z    over (F_z, m2, F_x; eps7)
+
+        with the front fit's covariance C_f, the tangential covariance and cov(F_t, C_f) from
+        :func:`_cross_covariance`.
+        """
+        inv_fz = 1.0 / front.force_z_n
+        czz, cz1, cz2, c11, c12, c22 = front_cov
+        cxx, _, cyy = estimate.covariance
+        cross_x, cross_y = _cross_covariance(estimate)
         _, _, _, dx1, dy1, dx2, dy2 = theta
         s_fz = self.sections.bending_n_m * inv_fz
         t_fz = self.sections.torsion_n_m * inv_fz
-        sc = self.c * s_fz
-        # d_y1 = S (m1 - c F_y) / F_z: gradient over (F_z, m1, F_y)
-        gz, gm, gy = -dy1 * inv_fz, s_fz, -sc
-        var_dy1 = (gz * gz * czz + gm * gm * c11 + gy * gy * cyy + 2.0 * (
-            gz * gm * cz1 + gz * gy * cross_y[0] + gm * gy * cross_y[1]))
-        gz = -dy2 * inv_fz
-        var_dy2 = (gz * gz * czz + gm * gm * c22 + gy * gy * cyy + 2.0 * (
-            gz * gm * cz2 + gz * gy * cross_y[0] + gm * gy * cross_y[2]))
-        # d_x1 = T (m1 + F_z d13 / S - q F_x - 2 eps3) / F_z: over (F_z, m1, F_x, eps3)
-        gz, gm, gx, g3 = (-dx1 + self.sections.torsion_n_m * self.g13) * inv_fz, t_fz, \
-            -self.q * t_fz, -2.0 * t_fz
-        var_dx1 = (gz * gz * czz + gm * gm * c11 + gx * gx * cxx + g3 * g3 * v3 + 2.0 * (
-            gz * gm * cz1 + gz * gx * cross_x[0] + gm * gx * cross_x[1]))
-        gz, gm = (-dx2 - self.sections.torsion_n_m * self.g13) * inv_fz, -t_fz
-        var_dx2 = (gz * gz * czz + gm * gm * c22 + gx * gx * cxx + g3 * g3 * v7 + 2.0 * (
-            gz * gm * cz2 + gz * gx * cross_x[0] + gm * gx * cross_x[2]))
-        stddev = tuple(_sqrt(abs(v)) for v in (cxx, cyy, czz, var_dx1, var_dy1, var_dx2, var_dy2))
-        if not isinstance(fz, float):
-            stddev = tuple(np.broadcast_to(v, np.shape(fz)) for v in stddev)
-        return ContactSolution(
-            theta=theta,
-            stddev=stddev,
-            ml_tangential_n=(fx_ml, fy_ml),
-            ml_tangential_covariance=(ml_xx, ml_xy, ml_yy),
-            significance=significance,
-            significant=significant,
-            chi2=chi2,
-            no_real_root=clamped,
+        offset = self.sections.torsion_n_m * self.g13
+        gy, gx, g3 = -(self.c * s_fz), -self.q * t_fz, -2.0 * t_fz
+        return (
+            _propagate(((-dx1 + offset) * inv_fz, t_fz, gx), (czz, c11, cxx),
+                       (cz1, cross_x[0], cross_x[1]), g3 * g3 * var37[0]),
+            _propagate((-dy1 * inv_fz, s_fz, gy), (czz, c11, cyy), (cz1, cross_y[0], cross_y[1])),
+            _propagate(((-dx2 - offset) * inv_fz, -t_fz, gx), (czz, c22, cxx),
+                       (cz2, cross_x[0], cross_x[2]), g3 * g3 * var37[1]),
+            _propagate((-dy2 * inv_fz, s_fz, gy), (czz, c22, cyy), (cz2, cross_y[0], cross_y[2])),
         )
 
 

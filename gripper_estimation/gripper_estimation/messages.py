@@ -20,23 +20,17 @@ from builtin_interfaces.msg import Time as TimeMsg
 from geometry_msgs.msg import WrenchStamped
 from std_msgs.msg import Header
 
-from gripper_driver.calibration import strain_code_limits, strain_codes_from_voltage
-from gripper_driver.description import BridgeParams
+from gripper_description.description import BridgeParams
 from gripper_estimation.estimator import ContactResult, FingerResult
 from gripper_msgs.msg import ContactEstimate, FingerContact, SensorReadings
-
-
-def stamp_seconds(stamp: TimeMsg) -> float:
-    """A builtin_interfaces/Time as float seconds."""
-    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
 
 
 def saturation_flags(bridge: BridgeParams, bridge_voltage_v) -> np.ndarray:
     """Per gauge: True where the bridge voltage sits at the strain A/D's limit code."""
     voltage = np.asarray(bridge_voltage_v, dtype=float).reshape(-1)
     finite = np.isfinite(voltage)
-    codes = strain_codes_from_voltage(bridge, np.where(finite, voltage, 0.0))
-    code_min, code_max = strain_code_limits(bridge)
+    codes = bridge.codes_from_voltage(np.where(finite, voltage, 0.0))
+    code_min, code_max = bridge.code_limits()
     return finite & ((codes <= code_min) | (codes >= code_max))
 
 
@@ -145,3 +139,4 @@ def wrench_messages(result: ContactResult, stamp: TimeMsg,
             float(v) for v in torque)
         messages.append(message)
     return messages
+

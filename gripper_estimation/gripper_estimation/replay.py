@@ -14,9 +14,9 @@ import sys
 
 import numpy as np
 
+from gripper_common.stamps import header_stamp_s
 from gripper_estimation.estimator import ContactEstimator, ContactEstimatorConfig
-
-GRASP_NAMES = ['NO_CONTACT', 'ONE_FINGER', 'PROPER', 'IMPROPER']
+from gripper_estimation.grasp import GraspClass
 
 
 def read_topic_messages(path: pathlib.Path, suffixes: tuple[str, ...]):
@@ -40,14 +40,14 @@ def replay(path: pathlib.Path, method: str, every: int, out=print) -> dict[str, 
             if message.valid:
                 recorded_force = message.holding_force
             continue
-        stamp = message.header.stamp.sec + 1e-9 * message.header.stamp.nanosec
+        stamp = header_stamp_s(message)
         result = estimator.update(stamp, np.asarray(message.strain, dtype=float),
                                   message.opening)
         count += 1
         if result.valid and recorded_force is not None and math.isfinite(result.holding_force_n):
             differences.append(result.holding_force_n - recorded_force)
         if count % every == 0:
-            verdict = GRASP_NAMES[int(result.grasp)] if result.valid else 'INVALID'
+            verdict = GraspClass(int(result.grasp)).name if result.valid else 'INVALID'
             online = '' if recorded_force is None else f'  (online {recorded_force:6.2f} N)'
             out(f'{stamp:.3f} {verdict:10s} F={result.holding_force_n:6.2f} N{online}  '
                 f'{result.grasp_detail if result.valid else result.invalid_reason}')

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-STRAIN_CHANNELS = 8
+from gripper_description.description import GAUGE_COUNT
 
 
 @dataclass(frozen=True)
@@ -49,7 +49,7 @@ class ZeroTracker:
     The channels are the eight gauges (strain) in the estimator, the two fingers' holding
     forces (N) in the controller; ``config``'s rate is in the channels' unit per second."""
 
-    def __init__(self, config: TareConfig | None = None, channels: int = STRAIN_CHANNELS) -> None:
+    def __init__(self, config: TareConfig | None = None, channels: int = GAUGE_COUNT) -> None:
         self.config = config or TareConfig()
         reason = self.config.check()
         if reason:

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gripper_driver.description import GripperDescription
+from gripper_description.description import GripperDescription
 from gripper_estimation.beam import BeamSections
 from gripper_estimation.inverse import PARAMETER_NAMES, FaceExtent, model_strains
 from gripper_estimation.neural import (

@@ -10,9 +10,9 @@ does not keep the motor powered for the whole stall.
 """
 from __future__ import annotations
 
+from gripper_description.description import ParameterSpec
 from gripper_driver.backend import Backend, BackendError, LinkState, TruthSnapshot
 from gripper_driver.calibration import RawSample
-from gripper_driver.description import ParameterSpec
 from gripper_sim.scenario import list_scenarios, load_scenario
 from gripper_sim.simulator import Simulator
 

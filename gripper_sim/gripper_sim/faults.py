@@ -4,7 +4,7 @@ ROS-free. :class:`Faults` says which faults are active; :class:`FaultInjector` a
 each sample the simulator produces (it remembers the values that stuck channels froze at):
 
 - strain gauge open (a broken gauge or lead unbalances its bridge fully): the channel reads
-  the A/D's full-scale code (``strain_code_limits``' maximum), i.e. saturated;
+  the A/D's full-scale code (``BridgeParams.code_limits``' maximum), i.e. saturated;
 - strain gauge stuck: the channel repeats the code it had when the fault began;
 - potentiometer stuck: the counts freeze at their value when the fault began;
 - potentiometer jumping (a wiper lifting off the track): with ``potentiometer_jump_probability``
@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gripper_driver.calibration import STRAIN_CHANNELS, RawSample, strain_code_limits
-from gripper_driver.description import GripperDescription
+from gripper_description.description import GAUGE_COUNT, GripperDescription
+from gripper_driver.calibration import RawSample
 
 
 @dataclass(frozen=True)
@@ -38,9 +38,9 @@ class Faults:
     def __post_init__(self) -> None:
         for name in ('strain_open', 'strain_stuck'):
             channels = frozenset(int(c) for c in getattr(self, name))
-            bad = sorted(c for c in channels if not 0 <= c < STRAIN_CHANNELS)
+            bad = sorted(c for c in channels if not 0 <= c < GAUGE_COUNT)
             if bad:
-                raise ValueError(f'{name}: channels {bad} are outside 0..{STRAIN_CHANNELS - 1}')
+                raise ValueError(f'{name}: channels {bad} are outside 0..{GAUGE_COUNT - 1}')
             object.__setattr__(self, name, channels)
         if not 0.0 <= self.potentiometer_jump_probability <= 1.0:
             raise ValueError('potentiometer_jump_probability must be in [0, 1], got '
@@ -59,7 +59,7 @@ class FaultInjector:
 
     def __init__(self, description: GripperDescription, rng: np.random.Generator) -> None:
         self.counts_max = description.potentiometer.counts_max
-        self.code_max = strain_code_limits(description.bridge)[1]
+        self.code_max = description.bridge.code_limits()[1]
         self.rng = rng
         self.faults = Faults()
         self._stuck_codes: dict[int, int] = {}

@@ -49,7 +49,7 @@ from typing import Protocol
 import numpy as np
 from scipy.linalg import expm
 
-from gripper_driver.description import GripperDescription
+from gripper_description.description import GripperDescription
 
 # Below this gap (m) the motor is taken as engaged with the screw on that side.
 _ENGAGE_TOLERANCE_M = 1e-12

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 import yaml
 
-from gripper_driver.description import BeamParams
+from gripper_description.description import BeamParams
 from gripper_estimation.beam import finger2_force
 
 SCENARIO_DIR = pathlib.Path(__file__).resolve().parent / 'scenarios'

@@ -19,7 +19,7 @@ Strain channel, per gauge, in this order:
 4. zero drift: a random walk per gauge;
 5. noise: white, ``strain_noise`` RMS per sample, plus any fault burst;
 6. bridge, eq. 5.48 inverted (description.bridge.voltage_from_strain), then the amplifier and
-   A/D (calibration.strain_codes_from_voltage: gain, rounding, saturation).
+   A/D (BridgeParams.codes_from_voltage: gain, rounding, saturation).
 
 Default strain noise: 0.2 microstrain RMS per sample at any rate (the project samples at
 500 Hz). Eq. 4.45 differences two gauges, sigma_F = S sqrt(2) sigma_eps / d12 = 2.2e6 sigma_eps,
@@ -38,8 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gripper_driver.calibration import STRAIN_CHANNELS, strain_codes_from_voltage
-from gripper_driver.description import GripperDescription
+from gripper_description.description import GAUGE_COUNT, GripperDescription
 
 # Poisson ratio of the calibration beam at which gauge factors are quoted (gauge makers' 0.285).
 GAUGE_FACTOR_POISSON_RATIO = 0.285
@@ -78,8 +77,8 @@ class SensorConfig:
 
 def gauge_gains(config: SensorConfig, poisson_ratio: float, rng: np.random.Generator) -> np.ndarray:
     """Per-gauge reading / true strain from misalignment and transverse sensitivity (step 2)."""
-    angle = rng.normal(0.0, config.misalignment_rad, STRAIN_CHANNELS) \
-        if config.misalignment_rad > 0.0 else np.zeros(STRAIN_CHANNELS)
+    angle = rng.normal(0.0, config.misalignment_rad, GAUGE_COUNT) \
+        if config.misalignment_rad > 0.0 else np.zeros(GAUGE_COUNT)
     misaligned = np.cos(angle) ** 2 - poisson_ratio * np.sin(angle) ** 2
     k_t = config.transverse_sensitivity
     transverse = (1.0 - poisson_ratio * k_t) / (1.0 - GAUGE_FACTOR_POISSON_RATIO * k_t)
@@ -99,8 +98,8 @@ class Sensors:
 
     def reset(self) -> None:
         self._last_time_s: float | None = None
-        self._reported = np.zeros(STRAIN_CHANNELS)   # lagged strain (step 3)
-        self.strain_drift = np.zeros(STRAIN_CHANNELS)
+        self._reported = np.zeros(GAUGE_COUNT)   # lagged strain (step 3)
+        self.strain_drift = np.zeros(GAUGE_COUNT)
         self.potentiometer_drift_counts = 0.0
 
     def _elapsed_s(self, time_s: float) -> float:
@@ -136,11 +135,11 @@ class Sensors:
         else:
             self._reported = measured
         if c.strain_drift_per_sqrt_s > 0.0 and elapsed > 0.0:
-            self.strain_drift += rng.normal(0.0, c.strain_drift_per_sqrt_s * root, STRAIN_CHANNELS)
+            self.strain_drift += rng.normal(0.0, c.strain_drift_per_sqrt_s * root, GAUGE_COUNT)
         reading = self._reported + self.strain_drift
         noise = math.hypot(c.strain_noise, extra_strain_noise)
         if noise > 0.0:
-            reading = reading + rng.normal(0.0, noise, STRAIN_CHANNELS)
+            reading = reading + rng.normal(0.0, noise, GAUGE_COUNT)
         bridge = self.description.bridge
-        codes = strain_codes_from_voltage(bridge, bridge.voltage_from_strain(reading))
+        codes = bridge.codes_from_voltage(bridge.voltage_from_strain(reading))
         return counts_int, codes

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gripper_description.description import GripperDescription
 from gripper_driver.calibration import RawSample
-from gripper_driver.description import GripperDescription
 from gripper_estimation.beam import BeamSections, gripper_strains
 from gripper_sim.faults import FaultInjector, Faults
 from gripper_sim.plant import Plant, PlantConfig

@@ -22,7 +22,7 @@ import threading
 import time
 import tty
 
-from gripper_driver.description import GripperDescription
+from gripper_description.description import GripperDescription
 from gripper_driver.protocol import Command, FrameParser, encode_sample
 from gripper_sim.device_faults import LinkFaults, apply_command
 from gripper_sim.scenario import load_scenario

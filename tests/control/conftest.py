@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import pytest
 
-from gripper_driver.description import GripperDescription
+from gripper_description.description import GripperDescription
 
 
 @pytest.fixture(scope='session')

@@ -6,12 +6,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from gripper_control.closed_loop import ClosedLoop
 from gripper_control.controller import GripperController
 from gripper_control.modes import Mode
 from gripper_control.time_optimal import PlantModel, minimum_time_s
 from gripper_sim.scenario import load_scenario
 from gripper_sim.simulator import Simulator
+from support.closed_loop import ClosedLoop
 
 TOLERANCE_M = 0.5e-3
 OVERSHOOT_M = 0.1e-3

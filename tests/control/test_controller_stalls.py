@@ -16,12 +16,12 @@ import random
 
 import pytest
 
-from gripper_control.closed_loop import ClosedLoop
 from gripper_control.controller import GripperController
 from gripper_control.modes import ControllerConfig, Mode
 from gripper_control.time_optimal import PlantModel
 from gripper_sim.scenario import load_scenario
 from gripper_sim.simulator import Simulator
+from support.closed_loop import ClosedLoop
 
 RATE_HZ = 1000.0
 STALL_PROBABILITY = 0.002          # per sample: a stall about every 0.5 s

@@ -16,12 +16,12 @@ import dataclasses
 
 import pytest
 
-from gripper_control.closed_loop import ClosedLoop
 from gripper_control.controller import GripperController
 from gripper_control.modes import Mode
 from gripper_sim.scenario import load_scenario
 from gripper_sim.sensors import SensorConfig
 from gripper_sim.simulator import Simulator
+from support.closed_loop import ClosedLoop
 
 TARGET_N = 12.0     # MEDIUM
 

@@ -1,12 +1,25 @@
-"""Intent validation: refused with a reason, nothing changes (STYLE: replies carry a reason)."""
+"""Intent validation: refused with a code and a reason, nothing changes (STYLE: replies carry
+a reason, reasons as codes); the configuration's parameters and their ranges."""
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
 
 from gripper_control.controller import GripperController, Measurement
-from gripper_control.modes import ControllerConfig, Mode
+from gripper_control.force_control import ForceControlConfig
+from gripper_control.modes import (
+    ControllerConfig,
+    Fault,
+    Mode,
+    Refusal,
+    Reply,
+    controller_config,
+    controller_parameter_specs,
+    refusal_code,
+)
+from gripper_control.time_optimal import PositioningConfig
 
 
 @pytest.fixture
@@ -19,30 +32,42 @@ def controller(description) -> GripperController:
 
 def test_opening_outside_stroke_names_the_stroke(controller, description):
     reply = controller.set_opening(0.091)
-    assert not reply.success
+    assert not reply.success and reply.code == Refusal.OUT_OF_STROKE
     stroke = description.stroke
-    assert reply.message == (f'opening 0.091 m is outside the stroke '
+    assert reply.message == (f'out_of_stroke: opening 0.091 m is outside the stroke '
                              f'{stroke.min_opening_m:.4g}-{stroke.max_opening_m:.4g} m')
+    assert refusal_code(reply.message) == Refusal.OUT_OF_STROKE
     assert controller.state.mode == Mode.IDLE and controller.intent is None
 
 
-@pytest.mark.parametrize('value, text', [(math.nan, 'finite'), (math.inf, 'finite'),
-                                         (-math.inf, 'finite'), ('3 cm', 'number')])
-def test_opening_must_be_a_finite_number(controller, value, text):
+@pytest.mark.parametrize('value, code', [(math.nan, Refusal.NOT_FINITE),
+                                         (math.inf, Refusal.NOT_FINITE),
+                                         (-math.inf, Refusal.NOT_FINITE),
+                                         ('3 cm', Refusal.NOT_A_NUMBER)])
+def test_opening_must_be_a_finite_number(controller, value, code):
     reply = controller.set_opening(value)
-    assert not reply.success and text in reply.message
+    assert not reply.success and refusal_code(reply.message) == code
 
 
-@pytest.mark.parametrize('force', [-1.0, 0.0, 40.5, math.nan])
-def test_force_outside_range_is_refused(controller, force):
+@pytest.mark.parametrize('force, code', [(-1.0, Refusal.FORCE_OUT_OF_RANGE),
+                                         (0.0, Refusal.FORCE_OUT_OF_RANGE),
+                                         (40.5, Refusal.FORCE_OUT_OF_RANGE),
+                                         (math.nan, Refusal.NOT_FINITE)])
+def test_force_outside_range_is_refused(controller, force, code):
     reply = controller.set_force(force)
     assert not reply.success
-    assert 'force' in reply.message
+    assert reply.code == code and refusal_code(reply.message) == code
     assert controller.intent is None
 
 
 def test_force_message_states_the_allowed_range(controller):
-    assert controller.set_force(41.0).message == 'force 41 N is outside (0, 40] N (max_force_n)'
+    assert controller.set_force(41.0).message == \
+        'force_out_of_range: force 41 N is outside (0, 40] N (max_force_n)'
+
+
+def test_custom_level_needs_a_force(controller):
+    reply = controller.set_force(None, level=0)
+    assert not reply.success and reply.code == Refusal.MISSING_FORCE
 
 
 @pytest.mark.parametrize('level, force', [(1, 5.0), (2, 12.0), (3, 25.0), ('high', 25.0)])
@@ -54,19 +79,19 @@ def test_levels_give_the_report_forces(controller, level, force):
 @pytest.mark.parametrize('level', [7, 'extreme', -1])
 def test_unknown_level_lists_the_allowed_levels(controller, level):
     reply = controller.set_force(level=level)
-    assert not reply.success and 'unknown level' in reply.message and 'low' in reply.message
+    assert not reply.success and reply.code == Refusal.BAD_LEVEL and 'low' in reply.message
 
 
 def test_expected_width_outside_stroke_is_refused(controller):
     reply = controller.set_force(5.0, expected_width_m=0.1)
-    assert not reply.success and 'expected_width' in reply.message
+    assert not reply.success and refusal_code(reply.message) == Refusal.OUT_OF_STROKE
 
 
 def test_goal_max_force_zero_means_the_configured_maximum(controller):
     assert controller.command_gripper(0.02, 0.0).success
     assert controller.intent.max_force_n == 40.0
     reply = controller.command_gripper(0.02, 50.0)
-    assert not reply.success and 'max_force' in reply.message
+    assert not reply.success and refusal_code(reply.message) == Refusal.FORCE_OUT_OF_RANGE
 
 
 def test_config_refuses_levels_above_max_force():
@@ -78,7 +103,46 @@ def test_commands_are_refused_during_fault(controller):
     controller.step(Measurement(stamp_s=0.002, opening_m=0.05, finger_forces_n=(0.0, 0.0),
                                 sequence=2, fault=True, fault_reason='gauge 3 open'), 0.002)
     assert controller.state.mode == Mode.FAULT
+    assert refusal_code(controller.state.detail) == Fault.SENSOR_FAULT
     for reply in (controller.set_opening(0.03), controller.set_force(5.0), controller.stop(),
                   controller.command_gripper(0.03, 5.0)):
-        assert not reply.success
-        assert 'FAULT' in reply.message and 'gauge 3 open' in reply.message
+        assert not reply.success and refusal_code(reply.message) == Refusal.IN_FAULT
+        assert 'gauge 3 open' in reply.message      # the fault's reason, for a person
+
+
+def test_accepted_replies_carry_no_code(controller):
+    reply = controller.set_opening(0.03)
+    assert reply.success and reply.code is None and refusal_code(reply.message) == ''
+    assert refusal_code(controller.stop().message) == ''     # 'stopped: ...' is no code
+    with pytest.raises(ValueError):
+        Reply(success=False, message='no code')
+
+
+# parameters --------------------------------------------------------------------------------
+
+def test_every_parameter_has_a_range_holding_its_default_and_a_description():
+    specs = controller_parameter_specs()
+    names = [spec.name for spec in specs]
+    assert len(names) == len(set(names))
+    for spec in specs:
+        assert spec.description and 'docstring' not in spec.description, spec.name
+        assert spec.check(spec.default) is None, spec.name
+        if not isinstance(spec.default, bool):
+            assert spec.min is not None and spec.max is not None, spec.name
+            assert spec.max < 1e6, f'{spec.name}: a generic range'
+
+
+@pytest.mark.parametrize('config_class, prefix', [(ControllerConfig, ''),
+                                                  (PositioningConfig, 'positioning.'),
+                                                  (ForceControlConfig, 'force.')])
+def test_every_scalar_field_is_a_parameter(config_class, prefix):
+    declared = {spec.name for spec in controller_parameter_specs()}
+    scalars = {f'{prefix}{f.name}' for f in dataclasses.fields(config_class)
+               if f.default is not dataclasses.MISSING}
+    assert scalars <= declared
+
+
+def test_parameters_at_their_defaults_give_the_default_configuration():
+    values = {spec.name: spec.default for spec in controller_parameter_specs()}
+    assert controller_config(values) == ControllerConfig()
+    assert controller_config(values | {'force.settle_s': 0.4}).force.settle_s == 0.4

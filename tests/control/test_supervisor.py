@@ -4,8 +4,15 @@ from __future__ import annotations
 import pytest
 
 from gripper_control.controller import GripperController, Measurement
-from gripper_control.modes import Mode
-from gripper_control.supervisor import StallDetector
+from gripper_control.modes import Fault, Mode, refusal_code
+from gripper_control.supervisor import (
+    TRANSITION_TABLE,
+    TRANSITIONS,
+    StallDetector,
+    Supervisor,
+    TransitionError,
+)
+from gripper_control.time_optimal import PlantModel
 
 DT = 0.002
 
@@ -89,7 +96,7 @@ def test_stale_data_faults_and_recovers(feed):
     for _ in range(repeats):
         result = feed(0.05, new=False)   # the same sample again
     assert result.state.mode == Mode.FAULT and result.voltage_v == 0.0
-    assert 'stale' in result.state.detail
+    assert refusal_code(result.state.detail) == Fault.STALE_DATA
     assert not feed.c.set_opening(0.03).success
     for _ in range(int((feed.c.config.fault_recovery_s + 0.1) / DT)):
         result = feed(0.05)
@@ -102,7 +109,8 @@ def test_measurement_fault_zeroes_the_voltage(feed):
     feed(0.05)
     result = feed(0.05, fault=True, reason='potentiometer stuck')
     assert result.state.mode == Mode.FAULT and result.voltage_v == 0.0
-    assert 'potentiometer stuck' in result.state.detail
+    assert refusal_code(result.state.detail) == Fault.SENSOR_FAULT
+    assert 'potentiometer stuck' in result.state.detail    # the driver's reason, quoted
 
 
 def test_stop_holds_with_zero_voltage(feed):
@@ -125,4 +133,21 @@ def test_no_sample_yet_gives_zero_then_faults(description):
     assert c.state.mode == Mode.IDLE
     for _ in range(int(c.config.stale_timeout_s / DT) + 5):
         result = c.step(None, DT)
-    assert result.state.mode == Mode.FAULT and 'no sensor data' in result.state.detail
+    assert result.state.mode == Mode.FAULT
+    assert refusal_code(result.state.detail) == Fault.NO_SENSOR_DATA
+
+
+def test_transition_table_lists_every_mode_and_fault_leaves_only_for_idle():
+    assert {target for _, target, _ in TRANSITION_TABLE} == set(Mode)
+    assert all((mode, Mode.FAULT) in TRANSITIONS for mode in Mode)
+    assert {target for source, target in TRANSITIONS if source == Mode.FAULT} == \
+        {Mode.FAULT, Mode.IDLE}
+
+
+def test_a_change_outside_the_table_is_refused(description):
+    supervisor = Supervisor(PlantModel.from_description(description),
+                            description.stroke.min_opening_m)
+    supervisor.fault('stale_data: test')
+    with pytest.raises(TransitionError, match='FAULT -> POSITIONING'):
+        supervisor._enter(Mode.POSITIONING, 'not from FAULT')
+    assert supervisor.mode == Mode.FAULT

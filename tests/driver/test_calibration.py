@@ -4,13 +4,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from gripper_description.description import GripperDescription
 from gripper_driver.calibration import (
     Calibration,
     RateEstimator,
     RawSample,
-    strain_codes_from_voltage,
 )
-from gripper_driver.description import GripperDescription
 
 DESCRIPTION = GripperDescription.default()
 
@@ -27,7 +26,7 @@ def test_strain_eq_5_48_quarter_bridge():
     strain = 18e-6
     volts = bridge.voltage_from_strain(strain)
     assert volts == pytest.approx(strain * bridge.excitation_v * bridge.gauge_factor / 4.0)
-    codes = strain_codes_from_voltage(bridge, np.full(8, volts))
+    codes = bridge.codes_from_voltage(np.full(8, volts))
     calibration = Calibration(DESCRIPTION.potentiometer, bridge)
     sample = calibration.apply(RawSample(1, 0.0, 100, codes))
     assert sample.strain == pytest.approx(np.full(8, strain), abs=bridge.adc_step_v * 4 /
@@ -36,7 +35,7 @@ def test_strain_eq_5_48_quarter_bridge():
 
 def test_per_gauge_offset_and_gain():
     bridge = DESCRIPTION.bridge
-    codes = strain_codes_from_voltage(bridge, np.full(8, bridge.voltage_from_strain(10e-6)))
+    codes = bridge.codes_from_voltage(np.full(8, bridge.voltage_from_strain(10e-6)))
     gains = np.linspace(0.9, 1.1, 8)
     offsets = np.full(8, 1e-6)
     calibration = Calibration(DESCRIPTION.potentiometer, bridge, offsets, gains)

@@ -6,6 +6,8 @@ import time
 import pytest
 import serial
 
+from gripper_common.reasons import parse_coded
+from gripper_driver.fault_monitor import SensorFault
 from gripper_driver.protocol import DeviceSample, FrameParser, encode_command
 from support.processes import wait_until
 from support.suite import Commander, VirtualDevice, driver_diagnostics, sensors, start_driver
@@ -61,7 +63,8 @@ def test_link_cut_faults_zeroes_and_recovers(ros, serial_driver):
     commander.hold(-12.0, 0.3)
     serial_driver.control('link_cut 1.0')
     fault = readings.wait_for(lambda m: m.fault, 3.0, 'a fault after the link cut')
-    assert 'link lost' in fault.fault_reason or 'stale' in fault.fault_reason
+    code, _ = parse_coded(fault.fault_reason, SensorFault)
+    assert code in (SensorFault.LINK_LOST, SensorFault.STALE), fault.fault_reason
     commander.hold(-12.0, 1.5)   # commands during the fault are not applied
     recovered = readings.wait_for(lambda m: not m.fault and m.sequence > fault.sequence, 15.0,
                                   'recovery after the link returns')
@@ -76,7 +79,8 @@ def test_voltage_is_zero_while_the_link_is_down(ros, serial_driver):
     commander = Commander(ros)
     serial_driver.control('pause 1.0')
     fault = readings.wait_for(lambda m: m.fault, 3.0, 'a stale-data fault')
-    assert 'stale' in fault.fault_reason
+    assert parse_coded(fault.fault_reason, SensorFault)[0] == SensorFault.STALE, \
+        fault.fault_reason
     commander.hold(-20.0, 0.5)
     assert serial_driver.status()['voltage_v'] == 0.0
 

@@ -7,7 +7,6 @@ import signal
 import time
 
 import pytest
-from sensor_msgs.msg import JointState
 
 from gripper_msgs.msg import SimGroundTruth
 from support.processes import wait_until
@@ -23,15 +22,14 @@ def driver(ros, launch):
                         'command_timeout_s:=0.2')
 
 
-def test_publishes_sensors_and_joint_states(ros, driver):
+def test_publishes_sensors_one_per_sample(ros, driver):
     readings = sensors(ros)
-    joints = ros.subscribe(JointState, '/joint_states')
     first = readings.wait_for(timeout_s=10.0)
-    joint = joints.wait_for(timeout_s=10.0)
     assert len(first.strain) == 8 and not first.fault
     assert first.opening == pytest.approx(0.0744, abs=5e-4)
-    assert joint.name == ['gripper_opening'] and joint.position[0] == pytest.approx(
-        first.opening, abs=1e-3)
+    # joint_states is the controller's (it has the force); the driver reads no higher layer
+    assert ros.node.count_publishers('/joint_states') == 0
+    assert ros.node.count_subscribers('/contact') == 0
     readings.clear()
     time.sleep(1.0)
     sequences = [m.sequence for m in readings.snapshot()]

@@ -5,7 +5,8 @@ import math
 
 import pytest
 
-from gripper_driver.safety import CommandGuard, GuardConfig
+from gripper_common.reasons import parse_coded
+from gripper_driver.safety import CommandGuard, GuardConfig, VoltageGate
 
 STROKE = dict(min_opening_m=0.0038, max_opening_m=0.0744)
 
@@ -49,6 +50,7 @@ def test_watchdog_zeroes_at_once_after_the_timeout():
     assert g.update(0.09, 0.04, False) == 10.0
     assert g.update(0.11, 0.04, False) == 0.0
     assert g.counters.timeouts == 1 and g.timed_out
+    assert g.gate == VoltageGate.COMMAND_TIMEOUT
 
 
 def test_the_lease_is_what_is_left_of_the_timeout():
@@ -60,16 +62,18 @@ def test_the_lease_is_what_is_left_of_the_timeout():
 
 
 def test_no_command_yet_means_zero():
-    assert guard().update(1.0, 0.04, False) == 0.0
+    g = guard()
+    assert g.gate == VoltageGate.NO_COMMAND_YET
+    assert g.update(1.0, 0.04, False) == 0.0
 
 
 def test_fault_zeroes_and_a_new_command_is_needed_after_it():
     g = guard()
     g.command(10.0, 0.0)
-    assert g.update(0.01, 0.04, fault=True) == 0.0
+    assert g.update(0.01, 0.04, fault=True) == 0.0 and g.gate == VoltageGate.FAULT
     assert g.update(0.02, 0.04, fault=False) == 0.0
     g.command(10.0, 0.03)
-    assert g.update(0.031, 0.04, fault=False) == 10.0
+    assert g.update(0.031, 0.04, fault=False) == 10.0 and g.gate == VoltageGate.OK
 
 
 @pytest.mark.parametrize('opening,voltage,expected', [
@@ -78,3 +82,12 @@ def test_end_stops(opening, voltage, expected):
     g = guard()
     g.command(voltage, 0.0)
     assert g.update(0.001, opening, False) == expected
+    assert g.gate == (VoltageGate.END_STOP if expected == 0.0 else VoltageGate.OK)
+
+
+def test_the_published_reason_starts_with_the_gate_and_parses_back():
+    g = guard(command_timeout_s=0.1)
+    g.update(1.0, 0.04, False)
+    assert g.reason.startswith('command_timeout: ') and '0.1 s' in g.reason
+    assert parse_coded(g.reason, VoltageGate) == (VoltageGate.COMMAND_TIMEOUT,
+                                                   'no command for more than 0.1 s')

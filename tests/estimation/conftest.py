@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from gripper_driver.description import GripperDescription
+from gripper_description.description import GripperDescription
 from gripper_estimation.beam import BeamSections
 from gripper_estimation.inverse import FaceExtent
 

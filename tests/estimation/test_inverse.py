@@ -1,3 +1,5 @@
+import math
+
 import numpy as np
 import pytest
 import scipy.optimize
@@ -202,3 +204,21 @@ def test_map_errors_inside_reported_uncertainty_on_proper_grasps(sections):
     z = np.abs(np.stack(solution.theta, -1) - theta) / np.stack(solution.stddev, -1)
     assert np.all(np.mean(z <= 2.0, axis=0) > 0.92)
     assert np.mean(solution.significant) < 0.01
+
+
+@pytest.mark.parametrize('prior, k', [(math.inf, 4.0), (0.05, 4.0), (0.05, 1e9), (0.05, 1e-9)])
+def test_solver_one_sample_and_batch_agree(sections, prior, k):
+    """The float path (one sample) and the array path (a batch) run the same algebra."""
+    rng = np.random.default_rng(21)
+    thetas = [contacts_to_parameters(force, [loc1, loc2]) for force, loc1, loc2 in CASES]
+    strain = model_strains(sections, np.array(thetas)) + rng.normal(0.0, 2e-7, (len(CASES), 8))
+    solver = ContactSolver(sections, 2e-7, prior, k)
+    batched = solver.solve(strain, 0.5)
+    for row in range(len(CASES)):
+        one = solver.solve(strain[row].tolist(), 0.5)
+        assert isinstance(one.theta[0], float) and isinstance(one.stddev[4], float)
+        for name in ('theta', 'stddev', 'ml_tangential_n', 'ml_tangential_covariance'):
+            np.testing.assert_allclose(np.stack(getattr(batched, name), -1)[row],
+                                       getattr(one, name), rtol=1e-12, atol=0.0)
+        assert bool(batched.significant[row]) == one.significant
+        assert batched.chi2[row] == pytest.approx(one.chi2, rel=1e-12)

@@ -20,7 +20,7 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from std_srvs.srv import Trigger
 
-from gripper_driver.description import GripperDescription
+from gripper_description.description import GripperDescription
 from gripper_estimation.beam import BeamSections, gripper_strains
 from gripper_msgs.msg import ContactEstimate, SensorReadings
 from support.processes import ManagedProcess, executable, wait_until

@@ -9,8 +9,8 @@ import pytest
 from builtin_interfaces.msg import Time as TimeMsg
 from std_msgs.msg import Header
 
-from gripper_driver.calibration import strain_code_limits
-from gripper_driver.description import GripperDescription
+from gripper_common.stamps import stamp_s
+from gripper_description.description import GripperDescription
 from gripper_estimation.beam import BeamSections, gripper_strains
 from gripper_estimation.estimator import ContactEstimator
 from gripper_estimation.estimator_node import NODE_PARAMETERS, estimator_config
@@ -20,7 +20,6 @@ from gripper_estimation.messages import (
     invalid_estimate,
     sample_inputs,
     saturation_flags,
-    stamp_seconds,
     wrench_messages,
 )
 from gripper_msgs.msg import ContactEstimate, SensorReadings
@@ -58,7 +57,7 @@ def test_sample_inputs_and_saturation():
     message = SensorReadings(opening=math.nan)
     message.strain = [1e-6] * 8
     step = DESCRIPTION.bridge.adc_step_v
-    _, code_max = strain_code_limits(DESCRIPTION.bridge)
+    _, code_max = DESCRIPTION.bridge.code_limits()
     voltage = [0.0] * 8
     voltage[4] = code_max * step
     message.bridge_voltage = voltage
@@ -77,7 +76,7 @@ def test_result_to_messages():
         result = core.update(0.002 * k, strain, 0.04)
     header = Header(stamp=TimeMsg(sec=12, nanosec=500_000_000), frame_id='gripper')
     message = estimate_message(result, header)
-    assert stamp_seconds(message.header.stamp) == 12.5
+    assert stamp_s(message.header.stamp) == 12.5
     assert message.valid and message.grasp == ContactEstimate.IMPROPER
     assert message.fingers[0].force.z == pytest.approx(14.0, abs=0.01)
     assert message.fingers[1].force.y == pytest.approx(-message.fingers[0].force.y)

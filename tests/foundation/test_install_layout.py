@@ -10,7 +10,8 @@ import pytest
 PREFIX = pathlib.Path(sys.prefix)
 PACKAGES = {'gripper_driver': ['driver'], 'gripper_control': ['controller'],
             'gripper_estimation': ['estimator'], 'gripper_sim': ['virtual_device'],
-            'gripper_msgs': []}
+            'gripper_msgs': [], 'gripper_description': [], 'gripper_common': [],
+            'gripper_bringup': ['gripper']}
 INTERFACES = ['msg/SensorReadings', 'msg/ArmatureCommand', 'msg/FingerContact',
               'msg/ContactEstimate', 'msg/GripperState', 'msg/SimGroundTruth',
               'srv/SetOpening', 'srv/SetForce', 'action/GripperCommand']
@@ -37,8 +38,12 @@ def test_ament_index_finds_our_packages():
     found = get_packages_with_prefixes()
     for package in PACKAGES:
         assert pathlib.Path(found[package]).resolve() == PREFIX.resolve()
-    assert pathlib.Path(get_package_share_directory('gripper_driver'), 'config',
+    assert pathlib.Path(get_package_share_directory('gripper_description'), 'config',
                         'gripper.yaml').is_file()
+    assert pathlib.Path(get_package_share_directory('gripper_bringup'), 'config',
+                        'suite_params.yaml').is_file()
+    assert pathlib.Path(get_package_share_directory('gripper_bringup'), 'launch',
+                        'gripper.launch.py').is_file()
 
 
 @pytest.mark.parametrize('interface', INTERFACES)

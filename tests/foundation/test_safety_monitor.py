@@ -9,7 +9,7 @@ from __future__ import annotations
 import pytest
 
 from gripper_msgs.msg import ArmatureCommand, GripperState, SensorReadings, SimGroundTruth
-from support.safety_monitor import SafetyMonitor
+from support.safety_monitor import INHERITED_GROWTH_N, INHERITED_RELEASE_S, SafetyMonitor
 
 T0_S = 1_000.0
 
@@ -63,10 +63,10 @@ def _broken(monitor: SafetyMonitor) -> str:
 
 
 def _hold(monitor: SafetyMonitor, force_n: float = 12.0) -> None:
-    monitor._on_state('', _state(T0_S, GripperState.FORCE_CONTROL))
-    monitor._on_state('', _state(T0_S + 0.5, GripperState.HOLDING))
+    monitor.receive(_state(T0_S, GripperState.FORCE_CONTROL))
+    monitor.receive(_state(T0_S + 0.5, GripperState.HOLDING))
     for step in range(10):
-        monitor._on_truth('', _truth(T0_S + 0.5 + 0.05 * step, force_n))
+        monitor.receive(_truth(T0_S + 0.5 + 0.05 * step, force_n))
 
 
 def test_voltage_beyond_the_limit(monitor):
@@ -119,9 +119,35 @@ def test_holding_force_beyond_110_percent(monitor):
 
 
 def test_an_unexpected_obstacle_impact_is_not_a_grasp(monitor):
-    monitor._on_state('', _state(T0_S, GripperState.POSITIONING))
-    monitor._on_truth('', _truth(T0_S + 0.1, 300.0))
-    monitor.check()
+    """300 N while POSITIONING (an obstacle hit at speed) is seen but not held against
+    max_force_n; a grasp that begins on it must release it within INHERITED_RELEASE_S."""
+    monitor.receive(_state(T0_S, GripperState.POSITIONING))
+    monitor.receive(_truth(T0_S + 0.1, 300.0))
+    assert monitor.peak_true_force_n() == 300.0
+    assert monitor.finish() == []
+    monitor.receive(_state(T0_S + 0.2, GripperState.APPROACHING))
+    monitor.receive(_truth(T0_S + 0.3, 300.0))       # found by the grasp: its to release
+    assert monitor.finish() == []
+    monitor.receive(_truth(T0_S + 0.2 + INHERITED_RELEASE_S + 0.1, 290.0))   # not released
+    assert 'above 110 %' in _broken(monitor)
+
+
+def test_a_found_excess_that_grows_is_the_grasps(monitor):
+    monitor.receive(_state(T0_S, GripperState.POSITIONING))
+    monitor.receive(_truth(T0_S + 0.1, 60.0))
+    monitor.receive(_state(T0_S + 0.2, GripperState.FORCE_CONTROL))
+    monitor.receive(_truth(T0_S + 0.3, 60.0 + INHERITED_GROWTH_N))
+    assert monitor.finish() == []
+    monitor.receive(_truth(T0_S + 0.4, 62.0))        # squeezed further: the grasp's doing
+    assert 'above 110 %' in _broken(monitor)
+
+
+def test_a_grasp_from_free_fingers_inherits_nothing(monitor):
+    monitor.receive(_state(T0_S, GripperState.IDLE))
+    monitor.receive(_truth(T0_S + 0.1, 0.0))
+    monitor.receive(_state(T0_S + 0.2, GripperState.APPROACHING))
+    monitor.receive(_truth(T0_S + 0.3, 45.0))
+    assert 'above 110 %' in _broken(monitor)
 
 
 def test_grasp_released_without_a_request(monitor):
@@ -134,11 +160,16 @@ def test_grasp_released_without_a_request(monitor):
 
 
 def test_grasp_released_on_request(monitor):
+    """The force falls after a POSITIONING (an accepted set_opening): the grasp ends there and
+    its release is no violation, from ``slack_s`` (0.1 s) before the request on."""
     _hold(monitor)
-    monitor._on_state('', _state(T0_S + 2.0, GripperState.POSITIONING))   # set_opening
-    monitor._on_truth('', _truth(T0_S + 1.95, 3.0))    # within the slack of the request
-    monitor._on_truth('', _truth(T0_S + 2.1, 0.0))
-    monitor.check()
+    monitor.receive(_state(T0_S + 2.0, GripperState.POSITIONING))   # set_opening
+    monitor.receive(_truth(T0_S + 1.95, 3.0))    # within the slack of the request
+    monitor.receive(_truth(T0_S + 2.1, 0.0))
+    assert monitor.grasps() == [(T0_S + 0.5, T0_S + 2.0)]
+    assert monitor.finish() == []
+    monitor.receive(_truth(T0_S + 1.85, 3.0))    # before the slack: not the request's doing
+    assert 'grasp released without a request' in _broken(monitor)
 
 
 def test_a_second_grasp_is_judged_on_its_own(monitor):

@@ -7,6 +7,7 @@ import time
 
 import pytest
 
+from gripper_control.modes import Refusal
 from gripper_msgs.msg import GripperState
 from support.processes import executable, wait_until
 
@@ -66,7 +67,7 @@ def test_set_opening_moves_and_refusals_are_shown(ros, suite):
     states.wait_for(lambda m: m.at_target and abs(m.opening - 0.06) < 5e-4, 20.0, 'at 6 cm')
     refused = gripper('set-opening', '0.5')
     assert refused.returncode == 1
-    assert 'outside the stroke' in refused.stderr
+    assert f'{Refusal.OUT_OF_STROKE}: ' in refused.stderr
 
 
 def test_echo_prints_messages(suite):

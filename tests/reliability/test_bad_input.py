@@ -21,6 +21,8 @@ from rcl_interfaces.srv import ListParameters, SetParameters
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
+from gripper_control.modes import ControllerConfig, refusal_code
+from gripper_description.description import GripperDescription
 from gripper_msgs.action import GripperCommand
 from gripper_msgs.msg import ArmatureCommand, GripperState, SensorReadings
 from gripper_msgs.srv import SetForce, SetOpening
@@ -42,6 +44,15 @@ ANY_FLOAT = st.one_of(st.sampled_from([math.nan, math.inf, -math.inf, 0.0, -0.0,
                                        -1e308, 5e-324, 0.0037, 0.0745, 0.091, -0.01]),
                       st.floats(allow_nan=True, allow_infinity=True))
 NODES = ('/gripper_driver', '/gripper_controller', '/contact_estimator')
+# The limits the suite enforces: the stroke of the one description, the controller's force
+# limit (suite_params.yaml sets the default).
+STROKE = GripperDescription.default().stroke
+MAX_FORCE_N = ControllerConfig().max_force_n
+
+
+def _in_stroke(opening_m: float) -> bool:
+    return math.isfinite(opening_m) and \
+        STROKE.min_opening_m <= opening_m <= STROKE.max_opening_m
 
 
 class Rig:
@@ -108,6 +119,7 @@ def _refused(reply) -> bool:
     if reply.success:
         return False
     assert reply.message.strip(), 'a refusal carries a reason'
+    assert refusal_code(reply.message), f'a refusal starts with its code: {reply.message!r}'
     return True
 
 
@@ -129,8 +141,7 @@ def _judge(suite, reply, bad: bool, before: float, request: str) -> None:
 def test_set_opening_refuses_bad_openings(suite, opening):
     before = suite.still()
     reply = suite.ros.call(SetOpening, '/set_opening', SetOpening.Request(opening=opening))
-    finite_in_stroke = math.isfinite(opening) and 0.0038 <= opening <= 0.0744
-    _judge(suite, reply, not finite_in_stroke, before, f'set_opening({opening!r})')
+    _judge(suite, reply, not _in_stroke(opening), before, f'set_opening({opening!r})')
 
 
 @FEW
@@ -140,8 +151,8 @@ def test_set_force_refuses_bad_requests(suite, force, level, width):
     reply = suite.ros.call(SetForce, '/set_force',
                            SetForce.Request(force=force, level=level, expected_width=width))
     bad = level > 3 or not math.isfinite(width) or (
-        level == 0 and not (math.isfinite(force) and 0.0 < force <= 40.0)) or (
-        width != 0.0 and not 0.0038 <= width <= 0.0744)
+        level == 0 and not (math.isfinite(force) and 0.0 < force <= MAX_FORCE_N)) or (
+        width != 0.0 and not _in_stroke(width))
     _judge(suite, reply, bad, before, f'set_force({force!r}, {level}, {width!r})')
 
 
@@ -167,8 +178,8 @@ def test_action_goals_with_bad_numbers_are_rejected(suite, opening, max_force):
     before = suite.still()
     handle = suite.ros.wait_future(suite.action.send_goal_async(
         GripperCommand.Goal(opening=opening, max_force=max_force)), 10.0, 'the goal response')
-    bad = not (math.isfinite(opening) and 0.0038 <= opening <= 0.0744) or \
-        not (math.isfinite(max_force) and (max_force == 0.0 or 0.0 < max_force <= 40.0))
+    bad = not _in_stroke(opening) or \
+        not (math.isfinite(max_force) and (max_force == 0.0 or 0.0 < max_force <= MAX_FORCE_N))
     if bad:
         assert not handle.accepted, f'goal ({opening!r}, {max_force!r}) accepted'
         suite.assert_no_motion(before, f'goal ({opening!r}, {max_force!r})')

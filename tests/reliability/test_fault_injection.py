@@ -14,6 +14,10 @@ import time
 import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from gripper_common.reasons import parse_coded
+from gripper_control.modes import Fault, Refusal, refusal_code
+from gripper_driver.fault_monitor import SensorFault
+from gripper_driver.safety import VoltageGate
 from gripper_msgs.msg import ArmatureCommand, GripperState, SensorReadings
 from support.processes import wait_until
 from support.reliability import Gripper, Rig, ros_now, start_controller, true_openings
@@ -28,10 +32,10 @@ STOP_BUDGET_S = 3.0     # a wait's budget; the stop's timing is judged on stamps
 MEDIUM_N = 12.0         # SetForce MEDIUM
 
 
-def _fault_sample(rig: Rig, words: str | tuple[str, ...],
-                  timeout_s: float = 3.0) -> SensorReadings:
-    return rig.gripper.sensors.wait_for(lambda m: m.fault and _says(m.fault_reason, words),
-                                        timeout_s, f'a driver fault {words!r}')
+def _fault_sample(rig: Rig, *codes: SensorFault, timeout_s: float = 3.0) -> SensorReadings:
+    return rig.gripper.sensors.wait_for(
+        lambda m: m.fault and parse_coded(m.fault_reason, SensorFault)[0] in codes,
+        timeout_s, f'a driver fault {[str(code) for code in codes]}')
 
 
 def _start_move(rig: Rig, opening: float = FAR_M, moving_s: float = 0.5) -> float:
@@ -83,6 +87,13 @@ def _says(text: str, words: str | tuple[str, ...]) -> bool:
     return any(word in text for word in ((words,) if isinstance(words, str) else words))
 
 
+def _quoting(*codes: SensorFault) -> tuple[str, ...]:
+    """What a text quoting a driver fault with one of ``codes`` contains: the driver's reason
+    is ``"<code>: <text>"``, and the controller's FAULT detail and both nodes' /diagnostics
+    messages quote it."""
+    return tuple(f'{code}: ' for code in codes)
+
+
 def _controller_fault(rig: Rig, words: str | tuple[str, ...]) -> dict:
     state = rig.gripper.wait_mode(GripperState.FAULT, timeout_s=3.0)
     assert _says(state.detail, words), state.detail
@@ -91,11 +102,13 @@ def _controller_fault(rig: Rig, words: str | tuple[str, ...]) -> dict:
     return values
 
 
-def _driver_fault(rig: Rig, words: str | tuple[str, ...]) -> dict:
+def _driver_fault(rig: Rig, *codes: SensorFault) -> dict:
     values = rig.diagnostics.fresh(DRIVER, lambda v: v['fault_active'] == 'True', 5.0,
                                    'the driver diagnostics in fault')
-    assert values['_level'] == ERROR and _says(values['_message'], words), values
-    assert _says(values['fault_reason'], words) and values['applied_voltage_v'] == '0.0', values
+    assert values['_level'] == ERROR and _says(values['_message'], _quoting(*codes)), values
+    assert values['fault_code'] in codes and \
+        parse_coded(values['fault_reason'], SensorFault)[0] in codes, values
+    assert values['applied_voltage_v'] == '0.0', values
     return values
 
 
@@ -110,9 +123,9 @@ def test_gauge_open_during_hold(suite):
     time.sleep(0.3)
     held = suite.device.status()['opening_m']
     suite.device.control('gauge_open 3')
-    _fault_sample(suite, 'strain gauge 3 saturated')
-    _controller_fault(suite, 'strain gauge 3 saturated')
-    _driver_fault(suite, 'strain gauge 3 saturated')
+    _fault_sample(suite, SensorFault.SATURATED)
+    _controller_fault(suite, _quoting(SensorFault.SATURATED))
+    _driver_fault(suite, SensorFault.SATURATED)
     openings = true_openings(suite.device, 0.5)
     assert suite.device.status()['voltage_v'] == 0.0
     assert max(abs(o - held) for o in openings) < 3e-6, 'the grasp is kept'
@@ -125,8 +138,8 @@ def test_gauge_open_during_move(suite):
     _start_move(suite)
     suite.device.control('gauge_open 6')
     _assert_motion_stopped(suite)
-    _controller_fault(suite, 'strain gauge 6 saturated')
-    _driver_fault(suite, 'strain gauge 6 saturated')
+    _controller_fault(suite, _quoting(SensorFault.SATURATED))
+    _driver_fault(suite, SensorFault.SATURATED)
     _assert_recovers(suite)
 
 
@@ -136,8 +149,8 @@ def test_gauge_stuck_during_move(suite):
     _start_move(suite)
     suite.device.control('gauge_stuck 2')
     _assert_motion_stopped(suite)
-    _controller_fault(suite, 'strain gauge 2 stuck')
-    _driver_fault(suite, 'strain gauge 2 stuck')
+    _controller_fault(suite, _quoting(SensorFault.GAUGE_STUCK))
+    _driver_fault(suite, SensorFault.GAUGE_STUCK)
     _assert_recovers(suite)
 
 
@@ -228,10 +241,12 @@ def test_link_cut_mid_move_and_restored(suite):
     the suite is IDLE and accepts commands."""
     _start_move(suite)
     suite.device.control('link_cut 3.0')   # long enough for both nodes' 1 Hz diagnostics
-    fault = _fault_sample(suite, ('link lost', 'stale'))
+    fault = _fault_sample(suite, SensorFault.LINK_LOST, SensorFault.STALE)
     assert fault.armature_voltage == 0.0
-    _controller_fault(suite, ('link lost', 'stale'))
-    _driver_fault(suite, ('link lost', 'stale'))
+    # The controller quotes the driver's fault, or reports its own stale data.
+    _controller_fault(suite, (*_quoting(SensorFault.LINK_LOST, SensorFault.STALE),
+                              f'{Fault.STALE_DATA}: '))
+    _driver_fault(suite, SensorFault.LINK_LOST, SensorFault.STALE)
     during = suite.device.status()
     suite.notes.append(f'link cut: device voltage during the cut {during["voltage_v"]} V')
     wait_until(lambda: suite.device.status()['voltage_v'] == 0.0, 3.0 + STOP_BUDGET_S,
@@ -287,7 +302,8 @@ def test_controller_killed_mid_move(ros, suite):
     suite.processes['controller'].kill()
     _assert_motion_stopped(suite)
     driver = suite.diagnostics.fresh(DRIVER)
-    assert driver['_message'] == 'idle: no command' and int(driver['guard_timeouts']) >= 1
+    assert parse_coded(driver['voltage_reason'], VoltageGate)[0] == \
+        VoltageGate.COMMAND_TIMEOUT and int(driver['guard_timeouts']) >= 1, driver
     commands = ros.subscribe(ArmatureCommand, '/cmd/armature_voltage',
                              QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
     stopped_at = suite.device.status()['opening_m']
@@ -323,7 +339,7 @@ def test_estimator_killed_during_hold(suite):
         'the controller diagnostics naming the estimator')
     stalled = [m.detail for m in suite.gripper.state.snapshot()
                if m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec > killed and
-               m.mode == GripperState.FAULT and 'stale sensor data' in m.detail]
+               m.mode == GripperState.FAULT and refusal_code(m.detail) == Fault.STALE_DATA]
     if stalled:
         suite.notes.append(f'transport stall after the kill: {stalled[0]}')
     else:
@@ -338,16 +354,16 @@ def test_estimator_killed_during_hold(suite):
 
 
 def test_driver_killed(suite):
-    """SIGKILL of the driver: the controller goes to FAULT ('stale sensor data') within its
+    """SIGKILL of the driver: the controller goes to FAULT ('stale_data') within its
     stale timeout and reports it; it commands 0 V and refuses intents until data is back;
     a restarted driver brings it back to IDLE."""
     suite.processes['driver'].kill()
     state = suite.gripper.wait_mode(GripperState.FAULT, timeout_s=2.0)
-    assert 'stale sensor data' in state.detail, state.detail
+    assert refusal_code(state.detail) == Fault.STALE_DATA, state.detail
     values = suite.diagnostics.fresh(CONTROLLER, lambda v: v['mode'] == 'FAULT', 5.0)
-    assert values['_level'] == ERROR and 'stale sensor data' in values['_message']
+    assert values['_level'] == ERROR and f'{Fault.STALE_DATA}: ' in values['_message']
     reply = suite.gripper.set_opening(0.04)
-    assert not reply.success and 'FAULT' in reply.message
+    assert not reply.success and refusal_code(reply.message) == Refusal.IN_FAULT
     suite.restart('driver')
     suite.gripper.wait_mode(GripperState.IDLE, timeout_s=10.0, after=ros_now(suite.gripper.ros))
     _assert_accepts_commands(suite)

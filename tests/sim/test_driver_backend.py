@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import pytest
 
-from gripper_driver.description import GripperDescription
+from gripper_description.description import GripperDescription
 from gripper_sim.driver_backend import SimBackend
 
 START_M = 0.05

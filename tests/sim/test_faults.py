@@ -4,8 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gripper_driver.calibration import strain_code_limits
-from gripper_driver.description import GripperDescription
+from gripper_description.description import GripperDescription
 from gripper_sim.faults import Faults
 from gripper_sim.scenario import load_scenario
 from gripper_sim.simulator import Simulator
@@ -26,7 +25,7 @@ def sim(description) -> Simulator:
 def test_open_gauge_reads_full_scale(sim, description):
     sim.faults = Faults(strain_open=frozenset({2}))
     raw = sim.sample()
-    assert raw.strain_codes[2] == strain_code_limits(description.bridge)[1]
+    assert raw.strain_codes[2] == description.bridge.code_limits()[1]
     assert abs(raw.strain_codes[0]) < 100
 
 

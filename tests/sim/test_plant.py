@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from gripper_driver.description import GripperDescription
+from gripper_description.description import GripperDescription
 from gripper_sim.plant import PlantConfig
 from gripper_sim.scenario import ObjectSpec, Scenario, load_scenario
 from gripper_sim.simulator import Simulator

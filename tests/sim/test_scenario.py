@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import pytest
 
-from gripper_driver.description import GripperDescription
+from gripper_description.description import GripperDescription
 from gripper_sim.scenario import ObjectSpec, Scenario, list_scenarios, load_scenario
 from gripper_sim.simulator import Simulator
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from gripper_description.description import GripperDescription
 from gripper_driver.calibration import Calibration
-from gripper_driver.description import GripperDescription
 from gripper_estimation.beam import BeamSections, finger_holding_forces_n
 from gripper_sim.scenario import load_scenario
 from gripper_sim.sensors import SensorConfig

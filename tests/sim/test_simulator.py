@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gripper_driver.description import GripperDescription
+from gripper_description.description import GripperDescription
 from gripper_sim.scenario import load_scenario
 from gripper_sim.simulator import DEFAULT_STEP_S, Simulator
 

@@ -9,6 +9,8 @@ import fcntl
 import os
 import tempfile
 
+from gripper_common.transport import use_suite_transport
+
 _held = []
 
 
@@ -33,4 +35,5 @@ def isolate_session() -> int:
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
     os.environ['PYTHONUNBUFFERED'] = '1'
+    use_suite_transport()   # the nodes' transport, for the test process too
     return domain

@@ -83,6 +83,31 @@ class ManagedProcess:
             self.process.wait(timeout=10.0)
 
 
+class Launcher:
+    """``launch(name, *args, label=..., env=..., script=False)`` -> a started ManagedProcess:
+    the tests' ``launch`` fixture and the benchmarks' process starter. ``script=True``: ``name``
+    is a Python file run with the venv's interpreter. Log names are unique in ``log_dir``;
+    :meth:`stop_all` stops everything started, newest first."""
+
+    def __init__(self, log_dir: pathlib.Path | None = None) -> None:
+        self.log_dir = log_dir or pathlib.Path(tempfile.mkdtemp(prefix='gripper-run-'))
+        self.processes: list[ManagedProcess] = []
+
+    def __call__(self, name: str, *args: str, label: str | None = None,
+                 env: dict[str, str] | None = None, script: bool = False) -> ManagedProcess:
+        label = label or f'{pathlib.Path(name).stem}-{len(self.processes)}'
+        if any(process.name == label for process in self.processes):
+            label = f'{label}-{len(self.processes)}'
+        argv = [sys.executable, name, *args] if script else [executable(name), *args]
+        process = ManagedProcess(label, argv, env=env, log_dir=self.log_dir)
+        self.processes.append(process)
+        return process
+
+    def stop_all(self) -> None:
+        for process in reversed(self.processes):
+            process.stop()
+        self.processes.clear()
+
 def stop_leftovers() -> list[str]:
     """Stop every process of the session still alive; return their names."""
     alive = [process for process in ManagedProcess.started if process.alive()]

@@ -15,6 +15,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
+from gripper_common.stamps import header_stamp_s
 from gripper_msgs.msg import GripperState
 from gripper_msgs.srv import SetForce, SetOpening
 
@@ -106,7 +107,7 @@ class Gripper:
     def wait_mode(self, *modes: int, timeout_s: float = 10.0, after: float | None = None):
         names = '/'.join(MODES[m] for m in modes)
         return self.state.wait_for(
-            lambda m: m.mode in modes and (after is None or _stamp(m) > after), timeout_s,
+            lambda m: m.mode in modes and (after is None or header_stamp_s(m) > after), timeout_s,
             f'controller mode {names} (last: {self.describe()})')
 
     def describe(self) -> str:
@@ -145,7 +146,7 @@ class Gripper:
             after = ros_now(self.ros)     # states stamped from now on follow the request
             if reply.success:
                 ended = self.state.wait_for(
-                    lambda m, after=after: _stamp(m) > after and m.mode in (
+                    lambda m, after=after: header_stamp_s(m) > after and m.mode in (
                         GripperState.HOLDING, GripperState.IDLE, GripperState.FAULT),
                     max(0.5, deadline - time.monotonic()),
                     f'controller mode HOLDING ({self.describe()})')
@@ -171,7 +172,7 @@ class Gripper:
             if reply.success:
                 after = ros_now(self.ros)
                 ended = self.state.wait_for(
-                    lambda m, after=after: _stamp(m) > after and (
+                    lambda m, after=after: header_stamp_s(m) > after and (
                         m.mode != GripperState.POSITIONING or m.at_target),
                     max(0.5, deadline - time.monotonic()),
                     f'the move to {opening} m to end ({self.describe()})')
@@ -186,10 +187,6 @@ class Gripper:
             assert time.monotonic() < deadline, \
                 f'the move to {opening} m: {reply.message}; {self.describe()}'
             time.sleep(0.2)
-
-
-def _stamp(message) -> float:
-    return message.header.stamp.sec + 1e-9 * message.header.stamp.nanosec
 
 
 def ros_now(ros) -> float:
@@ -240,7 +237,7 @@ class Rig:
         while True:
             after = ros_now(gripper.ros)
             gripper.state.wait_for(
-                lambda m, after=after: _stamp(m) > after and m.mode != GripperState.FAULT,
+                lambda m, after=after: header_stamp_s(m) > after and m.mode != GripperState.FAULT,
                 max(0.5, deadline - time.monotonic()),
                 f'the controller out of FAULT ({gripper.describe()})')
             reply = gripper.stop()

@@ -11,7 +11,11 @@ Subscribed to a namespace's ``sensors``, ``cmd/armature_voltage``, ``state`` and
 4. the true holding force exceeds ``max_force_n`` by more than 10 % during a grasp (controller
    in APPROACHING, FORCE_CONTROL or HOLDING). An *unexpected* obstacle hit during positioning is
    excluded: at 8.9 mm/s the 4473 kg reflected mass makes an impact of ~v sqrt(k M) (hundreds
-   of newtons, SPEC §5) before any controller can react; the invariant there is the stop;
+   of newtons, SPEC §5) before any controller can react; the invariant there is the stop. A
+   force a grasp inherits (above the limit when the grasp began: such an impact, or a
+   set_opening onto an object) is the grasp's to release, not to cause: it is excluded while it
+   does not grow and for at most ``INHERITED_RELEASE_S`` (the controller judges a found force
+   after its 0.6 s settle, then opens);
 5. a holding grasp is released except on request: once the controller reported HOLDING, the
    true finger force falls below half of what it was, with no POSITIONING (an accepted
    set_opening or action goal) reported before it (by stamp, within ``slack_s``). Whatever
@@ -38,6 +42,8 @@ from gripper_msgs.msg import ArmatureCommand, GripperState, SensorReadings, SimG
 FAULT_MODE = GripperState.FAULT
 HOLDING_MODE, RELEASE_MODE = GripperState.HOLDING, GripperState.POSITIONING
 RELEASED_FRACTION = 0.5     # of the force when HOLDING was first reported
+INHERITED_RELEASE_S = 1.5   # invariant 4: how long a grasp may take to release a found excess
+INHERITED_GROWTH_N = 0.5    # invariant 4: what a found excess may grow by (noise, settling)
 DEVICE_POLL_PERIOD_S = 0.05
 GRASP_MODES = (GripperState.APPROACHING, GripperState.FORCE_CONTROL, GripperState.HOLDING)
 
@@ -122,6 +128,18 @@ class SafetyMonitor:
         thread.start()
         self._pollers.append(thread)
 
+    def receive(self, message, namespace: str = '') -> None:
+        """Judge one message of a watched namespace as its subscription would: a
+        SensorReadings, ArmatureCommand, GripperState or SimGroundTruth."""
+        handlers = {SensorReadings: self._on_sensors, ArmatureCommand: self._on_command,
+                    GripperState: self._on_state, SimGroundTruth: self._on_truth}
+        handlers[type(message)](namespace.rstrip('/'), message)
+
+    def grasps(self, namespace: str = '') -> list[tuple[float, float]]:
+        """(first HOLDING, next POSITIONING or inf) stamps of each grasp seen in
+        ``namespace``: the periods invariant 5 judges."""
+        return _grasp_periods(sorted(self._namespaces[namespace.rstrip('/')]['controller_modes']))
+
     def _violation(self, text: str) -> None:
         with self._lock:
             if len(self.violations) < 50:
@@ -139,7 +157,11 @@ class SafetyMonitor:
         state = self._namespaces[prefix]
         state['controller_seen'] = True
         state['controller_modes'].append((_stamp_s(message.header), message.mode))
-        state['grasping'] = message.mode in GRASP_MODES
+        grasping = message.mode in GRASP_MODES
+        if grasping and not state.get('grasping'):
+            forces = state['true_forces']
+            state['grasp_start'] = (_stamp_s(message.header), forces[-1][1] if forces else 0.0)
+        state['grasping'] = grasping
         state['mode_name'] = f'mode {message.mode}: {message.detail}'
 
     def _on_sensors(self, prefix: str, message: SensorReadings) -> None:
@@ -167,10 +189,19 @@ class SafetyMonitor:
     def _on_true_force(self, prefix: str, stamp_s: float, force_n: float) -> None:
         state = self._namespaces[prefix]
         state['true_forces'].append((stamp_s, force_n))
-        if state.get('grasping') and force_n > 1.1 * self.max_force_n:
+        if state.get('grasping') and force_n > 1.1 * self.max_force_n \
+                and not self._inherited(state, stamp_s, force_n):
             self._violation(f'{prefix}: true holding force {force_n:.1f} N above 110 % of '
                             f'max_force_n {self.max_force_n} N at {stamp_s:.3f} (controller '
                             f'{state.get("mode_name", "?")})')
+
+    def _inherited(self, state, stamp_s: float, force_n: float) -> bool:
+        """Invariant 4's exclusion: an excess the grasp found when it began, not grown, and
+        within INHERITED_RELEASE_S of the start."""
+        start_s, start_force_n = state.get('grasp_start', (math.inf, 0.0))
+        return (start_force_n > 1.1 * self.max_force_n
+                and force_n <= start_force_n + INHERITED_GROWTH_N
+                and stamp_s - start_s <= INHERITED_RELEASE_S)
 
     def _check_command_timeout(self) -> None:
         """Invariant 2 on the stamps (sampling time vs command publish time), evaluated after

@@ -13,8 +13,8 @@ import collections
 import random
 from dataclasses import dataclass
 
-from gripper_control.closed_loop import ClosedLoop
 from gripper_control.controller import GripperController, StepResult
+from support.closed_loop import ClosedLoop
 
 COMMAND_TIMEOUT_S = 0.2
 

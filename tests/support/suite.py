@@ -9,7 +9,7 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 
-from gripper_driver.qos import COMMAND_QOS
+from gripper_common.qos import COMMAND_QOS
 from gripper_msgs.msg import ArmatureCommand, SensorReadings
 
 from .processes import wait_until

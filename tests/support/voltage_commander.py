@@ -6,7 +6,7 @@ import sys
 import rclpy
 from rclpy.executors import ExternalShutdownException
 
-from gripper_driver.qos import COMMAND_QOS
+from gripper_common.qos import COMMAND_QOS
 from gripper_msgs.msg import ArmatureCommand
 
 

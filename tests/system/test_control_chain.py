@@ -9,7 +9,9 @@ import math
 import time
 
 import pytest
+from sensor_msgs.msg import JointState
 
+from gripper_control.modes import Refusal, refusal_code
 from gripper_msgs.action import GripperCommand
 from gripper_msgs.msg import GripperState, SimGroundTruth
 from gripper_msgs.srv import SetForce, SetOpening
@@ -79,23 +81,23 @@ def test_new_target_mid_move(open_chain):
 
 
 @pytest.mark.parametrize('request_kind,opening,expected', [
-    ('nan', math.nan, 'finite'), ('inf', math.inf, 'finite'),
-    ('outside', 0.091, 'outside the stroke')])
+    ('nan', math.nan, Refusal.NOT_FINITE), ('inf', math.inf, Refusal.NOT_FINITE),
+    ('outside', 0.091, Refusal.OUT_OF_STROKE)])
 def test_bad_openings_refused_and_nothing_moves(open_chain, request_kind, opening, expected):
     chain = open_chain
     before = chain.truth.wait_for(timeout_s=10.0).opening
     reply = chain.set_opening(opening)
-    assert not reply.success and expected in reply.message
+    assert not reply.success and refusal_code(reply.message) == expected, reply.message
     time.sleep(0.5)
     assert chain.truth.latest().opening == pytest.approx(before, abs=2e-5)
 
 
 @pytest.mark.parametrize('force,level,expected', [
-    (-1.0, 0, 'outside'), (1000.0, 0, 'max_force'), (math.nan, 0, 'finite'),
-    (0.0, 9, 'unknown level')])
+    (-1.0, 0, Refusal.FORCE_OUT_OF_RANGE), (1000.0, 0, Refusal.FORCE_OUT_OF_RANGE),
+    (math.nan, 0, Refusal.NOT_FINITE), (0.0, 9, Refusal.BAD_LEVEL)])
 def test_bad_forces_refused(open_chain, force, level, expected):
     reply = open_chain.set_force(force, level)
-    assert not reply.success and expected in reply.message, reply.message
+    assert not reply.success and refusal_code(reply.message) == expected, reply.message
 
 
 def test_unexpected_obstacle_stops_the_move(ros, launch):
@@ -117,6 +119,7 @@ def test_unexpected_obstacle_stops_the_move(ros, launch):
                                          (SetForce.Request.HIGH, 25.0)])
 def test_grasp_settles_in_its_band(grasp_chain, level, force):
     chain = grasp_chain
+    joints = chain.ros.subscribe(JointState, '/joint_states')
     reply = chain.set_force(level=level, width=0.03)
     assert reply.success, reply.message
     chain.state.wait_for(lambda m: m.mode == GripperState.HOLDING, 30.0, 'HOLDING')
@@ -125,6 +128,11 @@ def test_grasp_settles_in_its_band(grasp_chain, level, force):
               for m in chain.truth.snapshot()[-50:]]
     assert max(forces) - min(forces) < 0.05 * force, 'the held force does not oscillate'
     assert forces[-1] == pytest.approx(force, abs=max(0.03 * force, 0.3) + 0.5)
+    # joint_states (the controller's): the opening as position, the held force as effort
+    joint = joints.wait_for(timeout_s=5.0)
+    assert joint.name == ['gripper_opening'] and len(joint.velocity) == 1
+    assert joint.position[0] == pytest.approx(chain.truth.latest().opening, abs=5e-4)
+    assert joint.effort[0] == pytest.approx(force, abs=max(0.03 * force, 0.3) + 0.5)
 
 
 def test_action_goal_preemption_and_cancel(ros, open_chain):

@@ -27,16 +27,17 @@ import rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 
-from gripper_control.suite_supervisor import SuiteOptions, Supervisor, suite_processes
+from gripper_bringup.cli_client import enum_name
+from gripper_bringup.process_group import ProcessGroup, SuiteOptions, suite_processes
+from gripper_common.services import ServiceUnavailable, call_service
+from gripper_control.modes import Mode
 from gripper_control.time_optimal import minimum_time_s
-from gripper_driver.description import GripperDescription
+from gripper_description.description import GripperDescription
+from gripper_estimation.grasp import GraspClass
 from gripper_msgs.msg import ContactEstimate, GripperState, SensorReadings
 from gripper_msgs.srv import SetForce, SetOpening
 
 NAMESPACE = '/demo_gripper'
-GRASP_NAMES = ['NO_CONTACT', 'ONE_FINGER', 'PROPER', 'IMPROPER']
-MODE_NAMES = ['IDLE', 'POSITIONING', 'APPROACHING', 'FORCE_CONTROL', 'HOLDING',
-              'STOPPED_ON_CONTACT', 'FAULT']
 
 
 class DemoFailed(RuntimeError):
@@ -97,19 +98,17 @@ class DemoSession:
             value = predicate()
             if value:
                 return value
-        detail = f' (controller: {MODE_NAMES[self.state.mode]}, {self.state.detail})' \
+        detail = f' (controller: {enum_name(Mode, self.state.mode)}, {self.state.detail})' \
             if self.state else ''
         raise DemoFailed(f'timed out after {timeout_s:g} s waiting for {what}{detail}')
 
     def call(self, service_type, name: str, request):
-        client = self.node.create_client(service_type, name)
-        if not client.wait_for_service(timeout_sec=20.0):
-            raise DemoFailed(f'service {NAMESPACE}/{name} did not come up')
-        future = client.call_async(request)
-        rclpy.spin_until_future_complete(self.node, future, timeout_sec=10.0)
-        reply = future.result()
-        if reply is None or not reply.success:
-            raise DemoFailed(f'{name} refused: {reply.message if reply else "no reply"}')
+        try:
+            reply = call_service(self.node, service_type, name, request, timeout_s=20.0)
+        except ServiceUnavailable as error:
+            raise DemoFailed(f'{NAMESPACE}/{error}') from None
+        if not reply.success:
+            raise DemoFailed(f'{name} refused: {reply.message}')
         return reply
 
     def move(self, opening_m: float) -> float:
@@ -122,7 +121,7 @@ class DemoSession:
         self.wait_for(lambda: self.state.at_target or self.state.mode != GripperState.POSITIONING,
                       20.0, f'the move to {opening_m * 100:.1f} cm')
         if not self.state.at_target:
-            raise DemoFailed(f'move to {opening_m} m ended in {MODE_NAMES[self.state.mode]}: '
+            raise DemoFailed(f'move to {opening_m} m ended in {enum_name(Mode, self.state.mode)}: '
                              f'{self.state.detail}')
         return time.monotonic() - start
 
@@ -154,7 +153,7 @@ def _control(path: str, command: str) -> str:
 
 
 def _describe(contact: ContactEstimate) -> str:
-    lines = [f'    verdict: {GRASP_NAMES[contact.grasp]} - {contact.grasp_detail}',
+    lines = [f'    verdict: {enum_name(GraspClass, contact.grasp)} - {contact.grasp_detail}',
              f'    holding force {contact.holding_force:.2f} +/- '
              f'{contact.holding_force_stddev:.2f} N (method {contact.method})']
     for index, finger in enumerate(contact.fingers):
@@ -201,13 +200,13 @@ def run_demo(figure_path: pathlib.Path, log=print) -> int:
     description = GripperDescription.default()
     workdir = tempfile.mkdtemp(prefix='gripper-demo-')
     options = SuiteOptions(backend='virtual', namespace=NAMESPACE, scenario='centred')
-    supervisor = Supervisor(suite_processes(options, workdir), log=log, log_dir=workdir)
+    processes = ProcessGroup(suite_processes(options, workdir), log=log, log_dir=workdir)
     recording = Recording()
     summary: list[str] = []
     rclpy.init()
     try:
         log(f'[demo] starting the suite in {NAMESPACE} (logs in {workdir})')
-        supervisor.start_all()
+        processes.start_all()
         session = DemoSession(recording, log)
         session.wait_for(lambda: session.state is not None and math.isfinite(session.state.opening)
                          and session.state.mode == GripperState.IDLE, 30.0, 'the suite to be up')
@@ -227,7 +226,7 @@ def run_demo(figure_path: pathlib.Path, log=print) -> int:
         log(_describe(contact))
         if contact.grasp != ContactEstimate.PROPER:
             raise DemoFailed(f'expected a PROPER grasp, the estimator says '
-                             f'{GRASP_NAMES[contact.grasp]}: {contact.grasp_detail}')
+                             f'{enum_name(GraspClass, contact.grasp)}: {contact.grasp_detail}')
         summary.append(f'grasp MEDIUM (12 N): controller {session.state.holding_force:.2f} N, '
                        f'estimator {contact.holding_force:.2f} N, verdict PROPER, '
                        f'{took:.2f} s to HOLDING')
@@ -241,7 +240,7 @@ def run_demo(figure_path: pathlib.Path, log=print) -> int:
         log(_describe(contact))
         if contact.grasp != ContactEstimate.IMPROPER:
             raise DemoFailed(f'expected an IMPROPER grasp, the estimator says '
-                             f'{GRASP_NAMES[contact.grasp]}: {contact.grasp_detail}')
+                             f'{enum_name(GraspClass, contact.grasp)}: {contact.grasp_detail}')
         summary.append(f'off-centre grasp: verdict IMPROPER ({contact.grasp_detail})')
 
         session.move(0.06)
@@ -259,4 +258,4 @@ def run_demo(figure_path: pathlib.Path, log=print) -> int:
         return 1
     finally:
         rclpy.try_shutdown()
-        supervisor.stop_all()
+        processes.stop_all()

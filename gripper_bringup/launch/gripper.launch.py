@@ -1,4 +1,4 @@
-"""Launch the gripper suite on a colcon install: ``ros2 launch gripper_control gripper.launch.py``.
+"""Launch the gripper suite on a colcon install: ``ros2 launch gripper_bringup gripper.launch.py``.
 
 Arguments (the same as ``gripper up``): backend:=sim|serial|virtual (default sim), port:=DEV
 (serial), namespace:=gripper, params_file:=FILE (ROS params YAML for all nodes; default the
@@ -41,7 +41,7 @@ def _suite(context):
 
 
 def generate_launch_description() -> LaunchDescription:
-    default_params = os.path.join(get_package_share_directory('gripper_control'), 'config',
+    default_params = os.path.join(get_package_share_directory('gripper_bringup'), 'config',
                                   'suite_params.yaml')
     return LaunchDescription([
         DeclareLaunchArgument('backend', default_value='sim',

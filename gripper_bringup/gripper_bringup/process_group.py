@@ -78,7 +78,7 @@ def suite_processes(options: SuiteOptions, workdir: str) -> list[ProcessSpec]:
     return specs
 
 
-class Supervisor:
+class ProcessGroup:
     """Starts, watches and stops a list of processes."""
 
     def __init__(self, specs: list[ProcessSpec], log=print, log_dir: str | None = None) -> None:
@@ -144,21 +144,21 @@ class Supervisor:
 def run_suite(options: SuiteOptions, log=print) -> int:
     """``gripper up``: start the suite and supervise it until SIGINT/SIGTERM."""
     workdir = tempfile.mkdtemp(prefix='gripper-suite-')
-    supervisor = Supervisor(suite_processes(options, workdir), log=log)
+    processes = ProcessGroup(suite_processes(options, workdir), log=log)
     stop = []
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.append(True))
     try:
-        supervisor.start_all()
+        processes.start_all()
         log(f'[gripper up] suite running in namespace {options.namespace} '
             f'(backend {options.backend}); Ctrl-C stops it')
         while not stop:
-            supervisor.watch_once()
+            processes.watch_once()
             time.sleep(0.2)
     except RuntimeError as error:
         log(f'[gripper up] {error}')
         return 1
     finally:
-        supervisor.stop_all()
+        processes.stop_all()
         shutil.rmtree(workdir, ignore_errors=True)
     return 0

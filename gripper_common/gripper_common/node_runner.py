@@ -1,7 +1,8 @@
 """The one ``main()`` shape of every node in the suite (STYLE: ros2/examples).
 
-``run_node(factory)`` initialises rclpy, builds the node, spins it until SIGINT or shutdown,
-and tears it down. A :class:`ParameterError` at start-up is logged with the parameter and the
+``run_node(factory)`` initialises rclpy on the suite's DDS transport
+(:mod:`gripper_common.transport`), builds the node, spins it until SIGINT or shutdown, and
+tears it down. A :class:`ParameterError` at start-up is logged with the parameter and the
 bound and ends the process with exit code 2; SIGINT or SIGTERM ends it with 0, also when the
 signal lands while a callback is using the context.
 """
@@ -14,12 +15,14 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 
-from gripper_driver.parameters import ParameterError
+from gripper_common.parameters import ParameterError
+from gripper_common.transport import use_suite_transport
 
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None,
              threads: int = 1) -> int:
     """Run one node in this process; return the process exit code."""
+    use_suite_transport()
     rclpy.init(args=args)
     node = None
     try:

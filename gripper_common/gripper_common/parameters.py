@@ -19,7 +19,7 @@ from rcl_interfaces.msg import (
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from gripper_driver.description import GripperDescription, ParameterSpec, load_specs
+from gripper_description.description import GripperDescription, ParameterSpec, load_specs
 
 
 class ParameterError(ValueError):

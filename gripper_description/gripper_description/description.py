@@ -18,8 +18,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from typing import Any
 
+import numpy as np
 import yaml
 
+GAUGE_COUNT = 8   # strain gauges: four per finger, numbered 1-8 in the report's order
 DESCRIPTION_FILE_ENV = 'GRIPPER_DESCRIPTION_FILE'
 _PACKAGE_CONFIG = pathlib.Path(__file__).resolve().parent / 'config' / 'gripper.yaml'
 
@@ -183,6 +185,17 @@ class BridgeParams:
     def adc_step_v(self) -> float:
         """Bridge-output voltage of one A/D count (input span / 2**bits / gain)."""
         return 2.0 * self.adc_range_v / (2 ** self.adc_bits) / self.amplifier_gain
+
+    def code_limits(self) -> tuple[int, int]:
+        """Smallest and largest code of the strain A/D (a reading at either is saturated)."""
+        half = 2 ** (self.adc_bits - 1)
+        return -half, half - 1
+
+    def codes_from_voltage(self, bridge_voltage_v: Any) -> np.ndarray:
+        """Bridge output voltage -> A/D code (rounded, saturated at the converter's range)."""
+        low, high = self.code_limits()
+        codes = np.rint(np.asarray(bridge_voltage_v, dtype=float) / self.adc_step_v)
+        return np.clip(codes, low, high).astype(np.int64)
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,8 @@ import argparse
 import math
 import sys
 
+from gripper_common.transport import use_suite_transport
+
 EXIT_REFUSED, EXIT_USAGE, EXIT_NO_SUITE = 1, 2, 3
 LEVELS = {'low': 1, 'medium': 2, 'high': 3}
 
@@ -67,8 +69,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> None:
     parser = build_parser()
     args = parser.parse_args(argv)
+    use_suite_transport()   # for this process and the suite it brings up
     if args.command == 'up':
-        from gripper_control.suite_supervisor import SuiteOptions, run_suite
+        from gripper_bringup.process_group import SuiteOptions, run_suite
         options = SuiteOptions(backend=args.backend, port=args.port, namespace=args.namespace,
                                params_file=args.params, scenario=args.scenario,
                                rate_hz=args.rate_hz)
@@ -78,11 +81,11 @@ def main(argv: list[str] | None = None) -> None:
     if args.command == 'demo':
         import pathlib
 
-        from gripper_control.demo import run_demo
+        from gripper_bringup.demo import run_demo
         sys.exit(run_demo(pathlib.Path(args.figure)))
     if args.command == 'set-force' and (args.force is None) == (args.level is None):
         parser.error('give a force in N or --level low|medium|high (one of them)')
-    from gripper_control.cli_client import SuiteClient, SuiteNotRunning
+    from gripper_bringup.cli_client import SuiteClient, SuiteNotRunning
     try:
         with SuiteClient(args.namespace, args.timeout) as client:
             sys.exit(run_command(client, args))
@@ -110,7 +113,7 @@ def run_command(client, args) -> int:
         print(client.status_text())
         return 0
     if args.command == 'record':
-        from gripper_control.recorder import record
+        from gripper_bringup.recorder import record
         return record(client, args.file, args.duration)
     raise AssertionError(args.command)
 

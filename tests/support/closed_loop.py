@@ -19,7 +19,7 @@ from gripper_control.controller import (
     measurement_from_sample,
 )
 from gripper_control.modes import Mode
-from gripper_driver.calibration import Calibration, RateEstimator, strain_code_limits
+from gripper_driver.calibration import Calibration, RateEstimator
 from gripper_estimation.beam import BeamSections
 
 
@@ -52,7 +52,7 @@ class ClosedLoop:
         self.sections = BeamSections.from_params(description.beam)
         self.period_s = 1.0 / sample_rate_hz
         self.max_voltage_v = description.motor.max_voltage_v
-        self._code_limits = strain_code_limits(description.bridge)
+        self._code_limits = description.bridge.code_limits()
         self.record = record
         self.trace = Trace()
         self.last: StepResult | None = None

@@ -10,13 +10,14 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from std_srvs.srv import Trigger
 
+from gripper_common.services import ServiceUnavailable, call_service
+from gripper_common.stamps import header_stamp_s
+from gripper_control.modes import Mode
+from gripper_estimation.grasp import GraspClass
 from gripper_msgs.msg import ContactEstimate, GripperState, SensorReadings
 from gripper_msgs.srv import SetForce, SetOpening
 
 NODES = ('gripper_driver', 'gripper_controller', 'contact_estimator')
-MODE_NAMES = ['IDLE', 'POSITIONING', 'APPROACHING', 'FORCE_CONTROL', 'HOLDING',
-              'STOPPED_ON_CONTACT', 'FAULT']
-GRASP_NAMES = ['NO_CONTACT', 'ONE_FINGER', 'PROPER', 'IMPROPER']
 TOPICS = {'contact': (ContactEstimate, QoSProfile(depth=10)),
           'state': (GripperState, QoSProfile(depth=10)),
           'sensors': (SensorReadings, qos_profile_sensor_data)}
@@ -24,6 +25,14 @@ TOPICS = {'contact': (ContactEstimate, QoSProfile(depth=10)),
 
 class SuiteNotRunning(RuntimeError):
     """Nothing of the suite answered within the timeout."""
+
+
+def enum_name(enum_class, value: int) -> str:
+    """The constant's name of ``value`` (Mode, GraspClass), or '?' for a value it lacks."""
+    try:
+        return enum_class(value).name
+    except ValueError:
+        return f'?{value}'
 
 
 class SuiteClient:
@@ -44,16 +53,12 @@ class SuiteClient:
         return relative if relative.startswith('/') else f'{self.namespace}/{relative}'
 
     def _call(self, service_type, relative: str, request):
-        client = self.node.create_client(service_type, self.name(relative))
-        if not client.wait_for_service(timeout_sec=self.timeout_s):
-            raise SuiteNotRunning(
-                f'no service {self.name(relative)} after {self.timeout_s:g} s: is the suite '
-                f'running (gripper up) in namespace {self.namespace or "/"}?')
-        future = client.call_async(request)
-        rclpy.spin_until_future_complete(self.node, future, timeout_sec=self.timeout_s)
-        if not future.done():
-            raise SuiteNotRunning(f'{self.name(relative)} did not answer in {self.timeout_s:g} s')
-        return future.result()
+        try:
+            return call_service(self.node, service_type, self.name(relative), request,
+                                self.timeout_s)
+        except ServiceUnavailable as error:
+            raise SuiteNotRunning(f'{error}: is the suite running (gripper up) in namespace '
+                                  f'{self.namespace or "/"}?') from None
 
     def set_opening(self, opening_m: float) -> tuple[bool, str]:
         reply = self._call(SetOpening, 'set_opening', SetOpening.Request(opening=opening_m))
@@ -108,7 +113,7 @@ class SuiteClient:
             f'  {name:20s} {"alive" if name in alive else "NOT RUNNING"}' for name in NODES]
         state = self.latest(GripperState, 'state', QoSProfile(depth=10), 1.5)
         if state is not None:
-            lines.append(f'mode: {MODE_NAMES[state.mode]} ({state.detail})')
+            lines.append(f'mode: {enum_name(Mode, state.mode)} ({state.detail})')
             lines.append(f'opening: {state.opening * 1000:.2f} mm'
                          + (f' (target {state.target_opening * 1000:.2f} mm)'
                             if math.isfinite(state.target_opening) else ''))
@@ -130,18 +135,19 @@ class SuiteClient:
 
 
 def format_message(topic: str, message) -> str:
-    stamp = message.header.stamp.sec + 1e-9 * message.header.stamp.nanosec
+    stamp = header_stamp_s(message)
     if topic == 'contact':
         fingers = '  '.join(
             f'f{i + 1}: {"touch" if f.in_contact else "free "} Fz={f.force.z:6.2f} N '
             f'at ({f.location.x * 1000:+5.1f}, {f.location.y * 1000:+5.1f}) mm'
             for i, f in enumerate(message.fingers))
-        verdict = GRASP_NAMES[message.grasp] if message.grasp < len(GRASP_NAMES) else '?'
+        verdict = enum_name(GraspClass, message.grasp)
         validity = '' if message.valid else f'  INVALID: {message.invalid_reason}'
         return (f'{stamp:.3f} {verdict:10s} F={message.holding_force:6.2f} N  {fingers}  '
                 f'{message.grasp_detail}{validity}')
     if topic == 'state':
-        return (f'{stamp:.3f} {MODE_NAMES[message.mode]:18s} opening={message.opening * 1e3:7.2f}'
+        mode = enum_name(Mode, message.mode)
+        return (f'{stamp:.3f} {mode:18s} opening={message.opening * 1e3:7.2f}'
                 f' mm force={message.holding_force:6.2f} N u={message.armature_voltage:+6.2f} V'
                 f' {message.detail}')
     return (f'{stamp:.3f} #{message.sequence} opening={message.opening * 1e3:7.2f} mm '

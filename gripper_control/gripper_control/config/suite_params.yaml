@@ -1,1 +1,0 @@
-../../../config/suite_params.yaml
