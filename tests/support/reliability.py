@@ -132,7 +132,13 @@ class Gripper:
             force=force, level=level, expected_width=width))
 
     def stop(self):
-        return self.ros.call(Trigger, f'{self.prefix}/stop', Trigger.Request())
+        """``stop``; once accepted, wait for the IDLE state it brings (the reply can come
+        before the state the controller publishes on its next step)."""
+        after = ros_now(self.ros)
+        reply = self.ros.call(Trigger, f'{self.prefix}/stop', Trigger.Request())
+        if reply.success:
+            self.wait_mode(GripperState.IDLE, timeout_s=5.0, after=after)
+        return reply
 
     def grasp(self, device: VirtualDevice, level: int = SetForce.Request.MEDIUM,
               timeout_s: float = 30.0):
