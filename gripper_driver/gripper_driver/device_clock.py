@@ -5,7 +5,9 @@ thread got to it. The host time of device time t is ``t + offset``, with the off
 smallest ``reception - t`` seen: the frame that waited least. The offset may rise by
 ``drift_ppm`` of the elapsed device time, so a device clock that runs slow is followed, and it
 restarts when the device clock goes back (the device restarted) or a reconnect resets it. A
-stamp is never later than the frame's reception.
+stamp is never later than the frame's reception. Reception times are the host's monotonic
+clock: a wall clock that NTP or a hypervisor slews or steps breaks the 100 ppm drift limit
+(the serial backend puts the stamps onto the wall clock afterwards).
 """
 from __future__ import annotations
 

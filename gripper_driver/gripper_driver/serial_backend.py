@@ -105,13 +105,19 @@ class SerialBackend(Backend):
                 continue
             if not data:
                 continue
-            received_s = time.time()
+            # The device clock is followed on the host's monotonic clock, which neither steps
+            # nor slews; the stamp goes onto the wall clock (what ROS stamps are) at the wall
+            # clock's offset of now. Mapped onto time.time() directly, a wall clock running
+            # 0.5 % fast (measured on a CI machine: 4950 ppm against CLOCK_MONOTONIC) left the
+            # stamps behind it by ever more, until the controller refused them as stale.
+            received_s = time.monotonic()
+            wall_offset_s = time.time() - received_s
             frames = self._parser.feed(data)
             with self._lock:
                 for frame in frames:
                     if isinstance(frame, DeviceSample):
                         stamp_s = self._clock.host_time_s(frame.device_time_us, received_s)
-                        self._samples.append(frame.to_raw(stamp_s))
+                        self._samples.append(frame.to_raw(stamp_s + wall_offset_s))
 
     def close(self) -> None:
         if self._port is not None:
