@@ -10,7 +10,7 @@ PY_PACKAGES := gripper_description gripper_common gripper_driver gripper_estimat
 MSG_SOURCES := $(wildcard gripper_msgs_py/msg/*.msg gripper_msgs_py/srv/*.srv \
 	gripper_msgs_py/action/*.action) gripper_msgs_py/package.xml gripper_msgs_py/venv_build.py
 PACKAGE_SOURCES := $(shell find $(PY_PACKAGES) config -type f \( -name "*.py" -o -name "*.cfg" \
-	-o -name "*.xml" -o -name "*.yaml" -o -name "*.npz" -o -path "*/shims/*" \) -not -path "*/build/*")
+	-o -name "*.xml" -o -name "*.yaml" -o -name "*.npz" -o -name "*.xacro" -o -path "*/shims/*" \) -not -path "*/build/*")
 TEST_TIMEOUT_S ?= 300
 # No reruns: a test that needs one is a defect. -rfE names the failures and errors at the end;
 # --durations shows where the run's time went.

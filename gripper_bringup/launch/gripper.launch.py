@@ -2,7 +2,10 @@
 
 Arguments (the same as ``gripper up``): backend:=sim|serial|virtual (default sim), port:=DEV
 (serial), namespace:=gripper, params_file:=FILE (ROS params YAML for all nodes; default the
-suite's config/suite_params.yaml), scenario:=centred (sim and virtual).
+suite's config/suite_params.yaml), scenario:=centred (sim and virtual), description:=true
+(also start robot_state_publisher with gripper_description's URDF, expanded by xacro, so the
+finger frames of finger1/wrench and finger2/wrench are on /tf), prefix:=left_ (the URDF's
+frame and joint prefix; the controller then publishes ``<prefix>gripper_opening``).
 """
 import os
 
@@ -12,6 +15,20 @@ from launch.actions import DeclareLaunchArgument, ExecuteProcess, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
+from gripper_control.controller_node import GRIPPER_FRAME, OPENING_JOINT_NAME
+
+
+def _robot_state_publisher(namespace: str, prefix: str) -> Node:
+    """robot_state_publisher on the expanded gripper.xacro; it follows the controller's
+    ``joint_states`` in the same namespace (the mimic finger follows the opening joint)."""
+    import xacro  # only with description:=true: the suite itself needs no xacro
+    urdf_file = os.path.join(get_package_share_directory('gripper_description'), 'urdf',
+                             'gripper.xacro')
+    urdf = xacro.process_file(urdf_file, mappings={'prefix': prefix}).toxml()
+    return Node(package='robot_state_publisher', executable='robot_state_publisher',
+                namespace=namespace, output='screen', respawn=True, respawn_delay=1.0,
+                parameters=[{'robot_description': urdf}])
+
 
 def _suite(context):
     backend = LaunchConfiguration('backend').perform(context)
@@ -19,8 +36,12 @@ def _suite(context):
     params_file = LaunchConfiguration('params_file').perform(context)
     scenario = LaunchConfiguration('scenario').perform(context)
     port = LaunchConfiguration('port').perform(context)
+    prefix = LaunchConfiguration('prefix').perform(context)
+    description = LaunchConfiguration('description').perform(context).lower() in ('true', '1')
     params = [params_file] if params_file else []
-    actions = []
+    actions = [_robot_state_publisher(namespace, prefix)] if description else []
+    controller_params = [{'joint_name': prefix + OPENING_JOINT_NAME,
+                          'frame_id': prefix + GRIPPER_FRAME}] if prefix else []
     driver_params = {'backend': 'sim', 'sim.scenario': scenario}
     if backend in ('serial', 'virtual'):
         if backend == 'virtual':
@@ -36,7 +57,8 @@ def _suite(context):
         actions.append(Node(
             package=package, executable=executable, namespace=namespace, output='screen',
             respawn=True, respawn_delay=1.0,
-            parameters=params + ([driver_params] if executable == 'driver' else [])))
+            parameters=params + ([driver_params] if executable == 'driver' else [])
+            + (controller_params if executable == 'controller' else [])))
     return actions
 
 
@@ -50,5 +72,9 @@ def generate_launch_description() -> LaunchDescription:
         DeclareLaunchArgument('namespace', default_value='gripper'),
         DeclareLaunchArgument('params_file', default_value=default_params),
         DeclareLaunchArgument('scenario', default_value='centred'),
+        DeclareLaunchArgument('description', default_value='false',
+                              description='true: robot_state_publisher with the gripper URDF'),
+        DeclareLaunchArgument('prefix', default_value='',
+                              description='URDF frame and joint prefix, e.g. left_'),
         OpaqueFunction(function=_suite),
     ])

@@ -54,6 +54,11 @@ from gripper_msgs.action import GripperCommand
 from gripper_msgs.msg import ArmatureCommand, ContactEstimate, GripperState, SensorReadings
 from gripper_msgs.srv import SetForce, SetOpening
 
+# The one actuated joint of gripper_description/urdf (position = opening, m) and the frame of
+# joint_states; the URDF prefixes both (``left_gripper_opening``) for two grippers on one robot.
+OPENING_JOINT_NAME = 'gripper_opening'
+GRIPPER_FRAME = 'gripper'
+
 NODE_PARAMETERS = [
     ParameterSpec('control_rate_hz', 0.0, 'control loop rate, Hz; 0 = step at the sensor rate, on '
                   'each sample (least latency)', 0.0, 2000.0, read_only=True),
@@ -65,8 +70,9 @@ NODE_PARAMETERS = [
                   'clock (stale or future) counts as a sensor fault, s', 0.01, 3600.0),
     ParameterSpec('contact_max_age_s', 1.0, 'the estimator counts as absent when its last '
                   'contact estimate is older than this, s', 0.05, 60.0),
-    ParameterSpec('joint_name', 'gripper_opening', 'name of the opening joint in joint_states'),
-    ParameterSpec('frame_id', 'gripper', 'frame of joint_states'),
+    ParameterSpec('joint_name', OPENING_JOINT_NAME, 'name of the opening joint in joint_states '
+                  '(the URDF\'s <prefix>gripper_opening: set it to the prefixed name)'),
+    ParameterSpec('frame_id', GRIPPER_FRAME, 'frame of joint_states'),
 ]
 # The controller's configuration (gripper_control.modes.ControllerConfig and its sections)
 # declares its own parameters: each field's range and description are written beside it.

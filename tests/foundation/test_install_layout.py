@@ -40,6 +40,9 @@ def test_ament_index_finds_our_packages():
         assert pathlib.Path(found[package]).resolve() == PREFIX.resolve()
     assert pathlib.Path(get_package_share_directory('gripper_description'), 'config',
                         'gripper.yaml').is_file()
+    for urdf in ('gripper.xacro', 'gripper.urdf.xacro'):
+        assert pathlib.Path(get_package_share_directory('gripper_description'), 'urdf',
+                            urdf).is_file()
     assert pathlib.Path(get_package_share_directory('gripper_bringup'), 'config',
                         'suite_params.yaml').is_file()
     assert pathlib.Path(get_package_share_directory('gripper_bringup'), 'launch',
