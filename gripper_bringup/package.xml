@@ -23,6 +23,10 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 
+  <exec_depend>gripper_common</exec_depend>
+  <exec_depend>robot_state_publisher</exec_depend>
+  <exec_depend>xacro</exec_depend>
+  <!-- mcap and mcap-ros2-support (the recorder/replay) have no rosdep key: pip, requirements.txt -->
   <test_depend>python3-pytest</test_depend>
 
   <export>

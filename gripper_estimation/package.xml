@@ -20,6 +20,7 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
 
+  <!-- mcap and mcap-ros2-support (the recorder/replay) have no rosdep key: pip, requirements.txt -->
   <test_depend>python3-pytest</test_depend>
 
   <export>
