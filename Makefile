@@ -19,12 +19,13 @@ REPORT := -rfE --durations=15
 # The project's own commands need no `source` step.
 export AMENT_PREFIX_PATH := $(abspath $(VENV))
 
-.PHONY: setup test lint unit demo figures bench clean reliability
+.PHONY: setup test lint unit demo figures bench clean reliability colcon-check
 
 setup: $(VENV)/.stamp-packages
 
 $(VENV)/.stamp-venv:
 	$(PYTHON) -m venv $(VENV)
+	touch $(VENV)/COLCON_IGNORE
 	$(VPY) -m pip install -q --upgrade pip
 	touch $@
 
@@ -54,6 +55,11 @@ reliability: setup
 
 unit: setup
 	$(VPY) -m pytest tests -q --timeout=$(TEST_TIMEOUT_S) -m "not system"
+
+# colcon build (and --symlink-install) of every package, in a venv of its own with colcon from
+# the package index (build/colcon-venv, build/colcon-ws); not part of `make test` (minutes).
+colcon-check:
+	PYTHON=$(PYTHON) tools/colcon_check.sh
 
 figures: setup
 	PYTHONPATH=bench $(VPY) bench/figures.py --out out/figures
