@@ -11,6 +11,7 @@ import time
 import pytest
 from sensor_msgs.msg import JointState
 
+from gripper_control.controller_node import OPENING_JOINT_NAME
 from gripper_control.modes import Refusal, refusal_code
 from gripper_msgs.action import GripperCommand
 from gripper_msgs.msg import GripperState, SimGroundTruth
@@ -130,7 +131,7 @@ def test_grasp_settles_in_its_band(grasp_chain, level, force):
     assert forces[-1] == pytest.approx(force, abs=max(0.03 * force, 0.3) + 0.5)
     # joint_states (the controller's): the opening as position, the held force as effort
     joint = joints.wait_for(timeout_s=5.0)
-    assert joint.name == ['gripper_opening'] and len(joint.velocity) == 1
+    assert joint.name == [OPENING_JOINT_NAME] and len(joint.velocity) == 1
     assert joint.position[0] == pytest.approx(chain.truth.latest().opening, abs=5e-4)
     assert joint.effort[0] == pytest.approx(force, abs=max(0.03 * force, 0.3) + 0.5)
 
