@@ -80,11 +80,17 @@ for package in ('gripper_description', 'gripper_common', 'gripper_driver', 'grip
 share = pathlib.Path(get_package_share_directory('gripper_description'))
 for name in ('config/gripper.yaml', 'urdf/gripper.xacro', 'urdf/gripper.urdf.xacro'):
     assert (share / name).is_file(), share / name
+# the URDF as the launch file expands it: the installed (or symlinked) xacro, its yaml beside it
+import xacro  # noqa: E402
+from gripper_control.controller_node import OPENING_JOINT_NAME  # noqa: E402
+
+urdf = xacro.process_file(str(share / 'urdf/gripper.xacro'), mappings={'prefix': 'left_'}).toxml()
+assert f'name="left_{OPENING_JOINT_NAME}"' in urdf and 'name="left_gripper_finger1"' in urdf
 launch = pathlib.Path(get_package_share_directory('gripper_bringup'), 'launch',
                       'gripper.launch.py')
 compile(launch.read_text(), str(launch), 'exec')
-print('[colcon-check]', SensorReadings.__module__, GripperCommand.__name__,
-      'and every package found under', install)
+print('[colcon-check] ok:', SensorReadings.__name__, GripperCommand.__name__, 'import;',
+      'the URDF expands; every package found under', install)
 PY
     )
 done
