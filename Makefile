@@ -9,6 +9,10 @@ PY_PACKAGES := gripper_description gripper_common gripper_driver gripper_estimat
 	gripper_control gripper_bringup
 MSG_SOURCES := $(wildcard gripper_msgs_py/msg/*.msg gripper_msgs_py/srv/*.srv \
 	gripper_msgs_py/action/*.action) gripper_msgs_py/package.xml gripper_msgs_py/venv_build.py
+# The venv copy of control_msgs (its three definitions the controller serves): built only when
+# no control_msgs is installed (the PyPI wheels have none; a ROS install has the real one).
+CONTROL_MSGS_SOURCES := $(wildcard control_msgs_venv/msg/*.msg control_msgs_venv/action/*.action) \
+	control_msgs_venv/package.xml gripper_msgs_py/venv_build.py
 PACKAGE_SOURCES := $(shell find $(PY_PACKAGES) config -type f \( -name "*.py" -o -name "*.cfg" \
 	-o -name "*.xml" -o -name "*.yaml" -o -name "*.npz" -o -path "*/shims/*" \) -not -path "*/build/*")
 TEST_TIMEOUT_S ?= 300
@@ -37,7 +41,12 @@ $(VENV)/.stamp-msgs: $(MSG_SOURCES) $(VENV)/.stamp-deps
 	$(VPY) gripper_msgs_py/venv_build.py --prefix $(VENV)
 	touch $@
 
-$(VENV)/.stamp-packages: $(PACKAGE_SOURCES) $(VENV)/.stamp-msgs
+$(VENV)/.stamp-control-msgs: $(CONTROL_MSGS_SOURCES) $(VENV)/.stamp-deps
+	$(VPY) gripper_msgs_py/venv_build.py --prefix $(VENV) --source-dir control_msgs_venv \
+		--unless-installed
+	touch $@
+
+$(VENV)/.stamp-packages: $(PACKAGE_SOURCES) $(VENV)/.stamp-msgs $(VENV)/.stamp-control-msgs
 	GRIPPER_VENV_INSTALL=1 $(VPY) -m pip install -q --no-deps --no-build-isolation \
 		--force-reinstall $(foreach p,$(PY_PACKAGES),./$(p))
 	touch $@
