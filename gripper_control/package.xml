@@ -9,6 +9,8 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>gripper_msgs</exec_depend>
+  <exec_depend>control_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>gripper_description</exec_depend>
   <exec_depend>gripper_common</exec_depend>
   <exec_depend>gripper_driver</exec_depend>

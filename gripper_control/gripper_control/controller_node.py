@@ -7,8 +7,14 @@ latency: at 8.9 mm/s each millisecond of delay is 9 um of travel), or on a timer
 ``control_rate_hz`` - and publishes ``cmd/armature_voltage``, ``state`` and ``joint_states``.
 
 - services ``set_opening`` (SetOpening), ``set_force`` (SetForce), ``stop`` (Trigger);
-- action ``gripper_command`` (GripperCommand): feedback at ``feedback_rate_hz``; a newer goal,
-  or a service intent, preempts it (aborted, with the result so far); cancel stops and holds;
+- actions ``gripper_command`` (gripper_msgs GripperCommand), ``gripper_cmd``
+  (control_msgs/action/GripperCommand, what MoveIt's gripper controller sends) and
+  ``parallel_gripper_cmd`` (control_msgs/action/ParallelGripperCommand, a JointState for the
+  ``joint_name`` of joint_states): one goal path (:class:`GoalKind` reads each goal as an
+  opening and a force limit for GripperController.command_gripper, and writes its feedback and
+  result from the core's state and goal_status). Feedback at ``feedback_rate_hz``; a newer goal
+  on any of them, or a service intent, preempts the active goal (aborted, with the result so
+  far); cancel stops and holds; a refused goal is rejected, its reason logged (rosout);
 - one single-threaded executor: callbacks never run concurrently (the action's execute is a
   coroutine that awaits between feedbacks), so the core needs no lock;
 - the holding force is eq. 4.45 on the sensor strains (gripper_estimation.beam, the one
@@ -23,7 +29,11 @@ from __future__ import annotations
 import math
 import sys
 import time
+from collections.abc import Callable
+from dataclasses import dataclass
 
+from control_msgs.action import GripperCommand as ControlGripperCommand
+from control_msgs.action import ParallelGripperCommand
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.node import Node
@@ -39,13 +49,20 @@ from gripper_common.parameters import DeclaredParameters, ParameterError
 from gripper_common.qos import COMMAND_QOS, LATEST_SAMPLE_QOS
 from gripper_common.rates import RateWindow
 from gripper_common.stamps import header_stamp_s
-from gripper_control.controller import GripperController, Measurement, measurement_from_strain
+from gripper_control.controller import (
+    ControllerState,
+    GripperController,
+    Measurement,
+    measurement_from_strain,
+)
 from gripper_control.modes import (
+    JointCommand,
     Mode,
     Refusal,
     Reply,
     controller_config,
     controller_parameter_specs,
+    read_joint_command,
     validate_opening_intent,
 )
 from gripper_description.description import ParameterSpec
@@ -70,6 +87,19 @@ NODE_PARAMETERS = [
 ]
 # The controller's configuration (gripper_control.modes.ControllerConfig and its sections)
 # declares its own parameters: each field's range and description are written beside it.
+
+
+@dataclass(frozen=True)
+class GoalKind:
+    """One action on the controller's one goal path: how its goal reads as the gripper's
+    command (or a refusal), and how its feedback and result are written from the core's state.
+    ``result(state, reached_goal, stalled)``; feedback is a result so far."""
+
+    name: str
+    action: type
+    command: Callable[[object], JointCommand | Reply]
+    result: Callable[[ControllerState, bool, bool], object]
+    feedback: Callable[[ControllerState], object]
 
 
 class ControllerNode(Node):
@@ -107,16 +137,15 @@ class ControllerNode(Node):
         self.create_service(SetOpening, 'set_opening', self._on_set_opening)
         self.create_service(SetForce, 'set_force', self._on_set_force)
         self.create_service(Trigger, 'stop', self._on_stop)
-        self._action = ActionServer(
-            self, GripperCommand, 'gripper_command', execute_callback=self._execute_goal,
-            goal_callback=self._on_goal, handle_accepted_callback=self._on_goal_accepted,
-            cancel_callback=lambda _: CancelResponse.ACCEPT)
+        kinds = self._goal_kinds()
+        self._actions = [self._serve(kind) for kind in kinds]
         if self._on_sample_step:
             self.create_timer(1.0 / self.parameters['watchdog_rate_hz'], self._watchdog)
         else:
             self.create_timer(1.0 / self.parameters['control_rate_hz'], self._step)
         self.create_timer(1.0, self._publish_diagnostics)
-        self.get_logger().info('ready: set_opening, set_force, stop, gripper_command')
+        self.get_logger().info('ready: set_opening, set_force, stop, ' + ', '.join(
+            kind.name for kind in kinds))
 
     # inputs ----------------------------------------------------------------------------
     def _on_sensors(self, message: SensorReadings) -> None:
@@ -175,32 +204,89 @@ class ControllerNode(Node):
     def _on_stop(self, request, response):
         return self._intent(response, self.core.stop)
 
-    # action ----------------------------------------------------------------------------
-    def _on_goal(self, goal) -> GoalResponse:
-        _, refusal = validate_opening_intent(goal.opening, goal.max_force,
+    # actions ---------------------------------------------------------------------------
+    def _goal_kinds(self) -> list[GoalKind]:
+        """The three actions: gripper_msgs' own, and control_msgs' two (what MoveIt and
+        ros2_controllers-style clients send), all on the same command path."""
+        def finite(value: float) -> float:
+            return _finite_or(value, 0.0)
+
+        def own_result(state, reached, stalled):
+            return GripperCommand.Result(
+                opening=finite(state.opening_m), force=finite(state.holding_force_n),
+                stalled=stalled, reached_goal=reached)
+
+        def control_result(state, reached, stalled, kind=ControlGripperCommand.Result):
+            return kind(position=finite(state.opening_m), effort=finite(state.holding_force_n),
+                        stalled=stalled, reached_goal=reached)
+
+        def parallel_result(state, reached, stalled, kind=ParallelGripperCommand.Result):
+            return kind(state=self._joint_state(state), stalled=stalled, reached_goal=reached)
+
+        joint_name = self.parameters['joint_name']
+        return [
+            GoalKind(
+                'gripper_command', GripperCommand,
+                command=lambda goal: JointCommand(goal.opening, goal.max_force),
+                result=own_result,
+                feedback=lambda state: GripperCommand.Feedback(
+                    opening=finite(state.opening_m), force=finite(state.holding_force_n),
+                    mode=int(state.mode))),
+            GoalKind(
+                'gripper_cmd', ControlGripperCommand,
+                command=lambda goal: JointCommand(goal.command.position,
+                                                  goal.command.max_effort),
+                result=control_result,
+                feedback=lambda state: control_result(
+                    state, False, bool(state.stalled), ControlGripperCommand.Feedback)),
+            GoalKind(
+                'parallel_gripper_cmd', ParallelGripperCommand,
+                command=lambda goal: _either(*read_joint_command(
+                    goal.command.name, goal.command.position, goal.command.velocity,
+                    goal.command.effort, joint_name)),
+                result=parallel_result,
+                feedback=lambda state: parallel_result(
+                    state, False, bool(state.stalled), ParallelGripperCommand.Feedback)),
+        ]
+
+    def _serve(self, kind: GoalKind) -> ActionServer:
+        async def execute(goal_handle):
+            return await self._execute_goal(kind, goal_handle)
+        return ActionServer(
+            self, kind.action, kind.name, execute_callback=execute,
+            goal_callback=lambda goal: self._on_goal(kind, goal),
+            handle_accepted_callback=lambda handle: self._on_goal_accepted(kind, handle),
+            cancel_callback=lambda _: CancelResponse.ACCEPT)
+
+    def _goal_command(self, kind: GoalKind, goal) -> JointCommand | Reply:
+        """The goal as the gripper's command, or the refusal (the same checks as set_opening
+        and command_gripper: NaN, out of stroke, force beyond max_force_n, ...)."""
+        command = kind.command(goal)
+        if isinstance(command, Reply):
+            return command
+        _, refusal = validate_opening_intent(command.opening_m, command.max_force_n,
                                              self.description.stroke, self.core.config)
         if refusal is None and self._latest is None:
             refusal = Reply.refused(Refusal.NO_SENSOR_DATA, 'no sensor data yet')
         if refusal is None and self.core.state.mode == Mode.FAULT:
             refusal = Reply.refused(Refusal.IN_FAULT, 'the controller is in FAULT')
-        if refusal:
-            self.get_logger().warn(f'gripper_command goal rejected: {refusal.message}')
+        return command if refusal is None else refusal
+
+    def _on_goal(self, kind: GoalKind, goal) -> GoalResponse:
+        command = self._goal_command(kind, goal)
+        if isinstance(command, Reply):
+            self.get_logger().warn(f'{kind.name} goal rejected: {command.message}')
             return GoalResponse.REJECT
         return GoalResponse.ACCEPT
 
-    def _on_goal_accepted(self, goal_handle) -> None:
-        reply = self.core.command_gripper(goal_handle.request.opening,
-                                          goal_handle.request.max_force)
-        if not reply.success:
-            self.get_logger().warn(f'gripper_command: {reply.message}')
+    def _on_goal_accepted(self, kind: GoalKind, goal_handle) -> None:
+        command = self._goal_command(kind, goal_handle.request)
+        reply = command if isinstance(command, Reply) else \
+            self.core.command_gripper(command.opening_m, command.max_force_n)
+        if not reply.success:   # the state changed since the goal was accepted (a FAULT)
+            self.get_logger().warn(f'{kind.name}: {reply.message}')
         self._goal_handle = goal_handle if reply.success else None
         goal_handle.execute()
-
-    def _result(self, reached: bool, stalled: bool) -> GripperCommand.Result:
-        state = self.core.state
-        return GripperCommand.Result(
-            opening=_finite_or(state.opening_m, 0.0), force=_finite_or(state.holding_force_n, 0.0),
-            stalled=stalled, reached_goal=reached)
 
     def _sleep(self, seconds: float) -> Future:
         """A future done after ``seconds``: the action's execute coroutine awaits it, so the
@@ -213,30 +299,31 @@ class ControllerNode(Node):
         timer = self.create_timer(seconds, done)
         return future
 
-    async def _execute_goal(self, goal_handle):
+    async def _execute_goal(self, kind: GoalKind, goal_handle):
         period = 1.0 / self.parameters['feedback_rate_hz']
         while True:
+            state = self.core.state
             if self._goal_handle is not goal_handle:   # preempted by a newer intent
+                self.get_logger().info(f'{kind.name} goal aborted: preempted by a newer goal '
+                                       'or service call')
                 goal_handle.abort()
-                return self._result(False, False)
+                return kind.result(state, False, False)
             if goal_handle.is_cancel_requested:
                 self.core.stop()
                 self._goal_handle = None
                 goal_handle.canceled()
-                return self._result(False, False)
+                return kind.result(self.core.state, False, False)
             status = self.core.goal_status()
-            state = self.core.state
             if state.mode == Mode.FAULT:
                 self._goal_handle = None
+                self.get_logger().warn(f'{kind.name} goal aborted: {state.detail}')
                 goal_handle.abort()
-                return self._result(False, False)
+                return kind.result(state, False, False)
             if status is not None and status.done:
                 self._goal_handle = None
                 goal_handle.succeed()
-                return self._result(status.reached_goal, status.stalled)
-            goal_handle.publish_feedback(GripperCommand.Feedback(
-                opening=_finite_or(state.opening_m, 0.0),
-                force=_finite_or(state.holding_force_n, 0.0), mode=int(state.mode)))
+                return kind.result(state, status.reached_goal, status.stalled)
+            goal_handle.publish_feedback(kind.feedback(state))
             await self._sleep(period)
 
     # loop ------------------------------------------------------------------------------
@@ -268,13 +355,21 @@ class ControllerNode(Node):
             self._publish_state(state)
 
     def _publish_joint_state(self, state, stamp_s: float) -> None:
-        message = JointState(name=[self.parameters['joint_name']], position=[state.opening_m],
+        self.joint_pub.publish(self._joint_state(state, stamp_s))
+
+    def _joint_state(self, state: ControllerState, stamp_s: float | None = None) -> JointState:
+        """``state`` as joint_states publishes it, stamped with its sample (by default the
+        latest one)."""
+        if stamp_s is None:
+            stamp_s = self._latest.stamp_s if self._latest is not None else 0.0
+        message = JointState(name=[self.parameters['joint_name']],
+                             position=[state.opening_m],
                              velocity=[state.opening_rate_m_per_s])
         if math.isfinite(state.holding_force_n):
             message.effort = [state.holding_force_n]
         message.header.frame_id = self.parameters['frame_id']
         message.header.stamp = Time(nanoseconds=int(stamp_s * 1e9)).to_msg()
-        self.joint_pub.publish(message)
+        return message
 
     def _publish_state(self, state) -> None:
         message = GripperState(
@@ -315,6 +410,10 @@ class ControllerNode(Node):
 
 def _finite_or(value: float, fallback: float) -> float:
     return value if math.isfinite(value) else fallback
+
+
+def _either(command: JointCommand | None, refusal: Reply | None) -> JointCommand | Reply:
+    return refusal if refusal is not None else command
 
 
 def main(args: list[str] | None = None) -> None:

@@ -162,6 +162,8 @@ class Refusal(enum.StrEnum):
     MISSING_FORCE = 'missing_force'         # a custom level without a force value
     IN_FAULT = 'in_fault'                   # the controller is in FAULT
     NO_SENSOR_DATA = 'no_sensor_data'       # the node has not received a sample yet
+    WRONG_JOINT = 'wrong_joint'             # a joint command naming another joint than ours
+    BAD_COMMAND_SIZE = 'bad_command_size'   # a joint command's arrays of the wrong lengths
 
 
 class Fault(enum.StrEnum):
@@ -280,6 +282,44 @@ def validate_opening_intent(opening_m: float, max_force_n: float | None, stroke:
             return None, refusal
     max_force = None if max_force_n is None else float(max_force_n)
     return OpeningIntent(float(opening_m), max_force), None
+
+
+@dataclass(frozen=True)
+class JointCommand:
+    """A control_msgs/ParallelGripperCommand goal read as the gripper's command: the opening
+    (m) and the force limit (N, 0 = max_force_n)."""
+
+    opening_m: float
+    max_force_n: float
+
+
+def read_joint_command(names: list[str], positions: list[float], velocities: list[float],
+                       efforts: list[float], joint_name: str
+                       ) -> tuple[JointCommand | None, Reply | None]:
+    """Read a ParallelGripperCommand goal (a sensor_msgs/JointState) for the one joint
+    ``joint_name`` (the name joint_states publishes): exactly that name, one position (the
+    opening, m), velocity empty or one value (not used: the move is time-optimal), effort empty
+    (max_force_n) or one value (the force limit, N). (command, None) or (None, refusal); the
+    values themselves are checked by :func:`validate_opening_intent`."""
+    names = list(names)
+    if names != [joint_name]:
+        if len(names) == 1:
+            return None, Reply.refused(
+                Refusal.WRONG_JOINT, f'the command is for joint {names[0]!r}; this gripper\'s '
+                f'one joint is {joint_name!r} (as on joint_states)')
+        return None, Reply.refused(
+            Refusal.BAD_COMMAND_SIZE, f'the command names {len(names)} joints {names}; this '
+            f'gripper has one, {joint_name!r} (as on joint_states)')
+    sizes = {'position': (len(positions), (1,)), 'velocity': (len(velocities), (0, 1)),
+             'effort': (len(efforts), (0, 1))}
+    for field_name, (size, allowed) in sizes.items():
+        if size not in allowed:
+            expected = ' or '.join(str(n) for n in allowed)
+            return None, Reply.refused(
+                Refusal.BAD_COMMAND_SIZE, f'{field_name} has {size} values; one joint takes '
+                f'{expected}')
+    max_force_n = float(efforts[0]) if len(efforts) else 0.0
+    return JointCommand(float(positions[0]), max_force_n), None
 
 
 def validate_force_intent(force_n: float | None, level: int | str | None,

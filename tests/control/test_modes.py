@@ -12,11 +12,13 @@ from gripper_control.force_control import ForceControlConfig
 from gripper_control.modes import (
     ControllerConfig,
     Fault,
+    JointCommand,
     Mode,
     Refusal,
     Reply,
     controller_config,
     controller_parameter_specs,
+    read_joint_command,
     refusal_code,
 )
 from gripper_control.time_optimal import PositioningConfig
@@ -146,3 +148,30 @@ def test_parameters_at_their_defaults_give_the_default_configuration():
     values = {spec.name: spec.default for spec in controller_parameter_specs()}
     assert controller_config(values) == ControllerConfig()
     assert controller_config(values | {'force.settle_s': 0.4}).force.settle_s == 0.4
+
+
+# control_msgs/ParallelGripperCommand goals: a JointState for the one joint of joint_states.
+JOINT = 'gripper_opening'
+
+
+@pytest.mark.parametrize('velocity, effort, max_force', [([], [], 0.0), ([0.01], [12.0], 12.0)])
+def test_joint_command_reads_the_opening_and_the_force_limit(velocity, effort, max_force):
+    command, refusal = read_joint_command([JOINT], [0.03], velocity, effort, JOINT)
+    assert refusal is None
+    assert command == JointCommand(opening_m=0.03, max_force_n=max_force)
+
+
+@pytest.mark.parametrize('names, positions, velocity, effort, code, says', [
+    (['finger_joint'], [0.03], [], [], Refusal.WRONG_JOINT, "'gripper_opening'"),
+    ([], [0.03], [], [], Refusal.BAD_COMMAND_SIZE, '0 joints'),
+    ([JOINT, JOINT], [0.03, 0.03], [], [], Refusal.BAD_COMMAND_SIZE, '2 joints'),
+    ([JOINT], [], [], [], Refusal.BAD_COMMAND_SIZE, 'position has 0 values'),
+    ([JOINT], [0.03, 0.04], [], [], Refusal.BAD_COMMAND_SIZE, 'position has 2 values'),
+    ([JOINT], [0.03], [1.0, 2.0], [], Refusal.BAD_COMMAND_SIZE, 'velocity has 2 values'),
+    ([JOINT], [0.03], [], [1.0, 2.0], Refusal.BAD_COMMAND_SIZE, 'effort has 2 values'),
+])
+def test_joint_command_refusals_name_the_joint_or_the_sizes(names, positions, velocity, effort,
+                                                            code, says):
+    command, refusal = read_joint_command(names, positions, velocity, effort, JOINT)
+    assert command is None and refusal.code == code
+    assert refusal_code(refusal.message) == code and says in refusal.message
