@@ -47,6 +47,12 @@ export VIRTUAL_ENV=$VENV PATH=$VENV/bin:$PATH
 export AMENT_PREFIX_PATH=$VENV CMAKE_PREFIX_PATH=$VENV
 unset PYTHONPATH
 
+# The underlay's control_msgs (a ROS install has the real one; the wheels have none): the
+# venv copy, built into the colcon venv as into make setup's, never seen by colcon itself.
+"$VENV/bin/python" "$REPO/gripper_msgs_py/venv_build.py" --prefix "$VENV" \
+    --source-dir "$REPO/control_msgs_venv" --build-dir "$REPO/build/colcon-control-msgs" \
+    --unless-installed
+
 for mode in copy symlink; do
     base=$WS/$mode
     flags=()
