@@ -21,6 +21,7 @@ latency: at 8.9 mm/s each millisecond of delay is 9 um of travel), or on a timer
 from __future__ import annotations
 
 import math
+import re
 import sys
 import time
 
@@ -68,6 +69,10 @@ NODE_PARAMETERS = [
     ParameterSpec('joint_name', 'gripper_opening', 'name of the opening joint in joint_states'),
     ParameterSpec('frame_id', 'gripper', 'frame of joint_states'),
 ]
+# After the process was held up, how long the loop waits for the samples that arrived meanwhile
+# before it judges the data stale (ControllerNode._held_up): the driver's command timeout, so a
+# dead driver is still reported within stale_timeout_s + this of the last sample.
+STALL_GRACE_S = 0.2
 # The controller's configuration (gripper_control.modes.ControllerConfig and its sections)
 # declares its own parameters: each field's range and description are written beside it.
 
@@ -93,6 +98,12 @@ class ControllerNode(Node):
         self._rates = RateWindow('steps')
         self._stamps_out_of_order = 0
         self._stamps_stale = 0
+        self._later_fault_kinds: set[str] = set()
+        self._last_arrival_s: float | None = None   # monotonic, the latest sample's arrival
+        self._last_timer_s: float | None = None     # the loop timer's previous call
+        # _held_up: the grace after a hold-up, and the latest sample it was given for.
+        self._grace_until_s = 0.0
+        self._grace_for: float | None = -1.0
 
         self.voltage_pub = self.create_publisher(ArmatureCommand, 'cmd/armature_voltage',
                                                  COMMAND_QOS)
@@ -114,7 +125,7 @@ class ControllerNode(Node):
         if self._on_sample_step:
             self.create_timer(1.0 / self.parameters['watchdog_rate_hz'], self._watchdog)
         else:
-            self.create_timer(1.0 / self.parameters['control_rate_hz'], self._step)
+            self.create_timer(1.0 / self.parameters['control_rate_hz'], self._control_timer)
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info('ready: set_opening, set_force, stop, gripper_command')
 
@@ -124,6 +135,7 @@ class ControllerNode(Node):
         if len(strain) != 8:
             return
         stamp_s = header_stamp_s(message)
+        self._last_arrival_s = time.monotonic()
         if self._latest is not None and stamp_s < self._latest.stamp_s:
             self._stamps_out_of_order += 1   # older than what the loop has: dropped
             return
@@ -240,11 +252,39 @@ class ControllerNode(Node):
             await self._sleep(period)
 
     # loop ------------------------------------------------------------------------------
+    def _held_up(self, now_s: float, period_s: float) -> bool:
+        """Whether this call of the loop's timer is to wait for the samples that arrived while
+        the process itself was held up (more than two timer periods since the previous call):
+        after such a stall the executor runs the ready timers before the ready subscriptions,
+        so those samples are still waiting, and judged now the data would be 'stale'. The
+        first hold-up since the latest sample gives them STALL_GRACE_S: until then a call
+        that would find the data stale is skipped (the first sample taken steps the core);
+        after it the data is judged, however late the calls come. (A controller held up
+        0.95 s on a starved core declared stale_data with a fresh sample waiting, and latched
+        that instead of the sensor fault the sample carried.)"""
+        previous, self._last_timer_s = self._last_timer_s, now_s
+        arrived_s = self._last_arrival_s
+        if arrived_s is not None and now_s - arrived_s <= self.core.config.stale_timeout_s:
+            return False     # fresh data: nothing to wait for
+        if previous is not None and now_s - previous > 2.0 * period_s and \
+                self._grace_for != arrived_s:
+            self._grace_for = arrived_s
+            self._grace_until_s = now_s + STALL_GRACE_S
+        return self._grace_for == arrived_s and now_s < self._grace_until_s
+
     def _watchdog(self) -> None:
         """Step without a new sample when none arrived for a watchdog period, so that stale
         data still reaches the core (which then goes to FAULT)."""
-        if self._last_step_s is None or \
-                time.monotonic() - self._last_step_s > 1.0 / self.parameters['watchdog_rate_hz']:
+        now_s = time.monotonic()
+        period_s = 1.0 / self.parameters['watchdog_rate_hz']
+        if self._held_up(now_s, period_s):
+            return
+        if self._last_step_s is None or now_s - self._last_step_s > period_s:
+            self._step()
+
+    def _control_timer(self) -> None:
+        """The loop at ``control_rate_hz``: a step on the latest sample."""
+        if not self._held_up(time.monotonic(), 1.0 / self.parameters['control_rate_hz']):
             self._step()
 
     def _step(self) -> None:
@@ -259,13 +299,28 @@ class ControllerNode(Node):
         state = result.state
         if self._latest is not None:
             self._publish_joint_state(state, self._latest.stamp_s)
+        if state.mode == Mode.FAULT:
+            self._log_later_fault(state.detail)
         if state.mode != self._last_mode or \
                 now_s - self._last_state_s >= 1.0 / self.parameters['state_rate_hz']:
             if state.mode != self._last_mode:
+                self._later_fault_kinds.clear()
                 self.get_logger().info(f'{Mode(state.mode).name}: {state.detail}')
             self._last_mode = state.mode
             self._last_state_s = now_s
             self._publish_state(state)
+
+    def _log_later_fault(self, root: str) -> None:
+        """Log each new kind of fault reported while FAULT is latched (the state's detail
+        keeps the first one, the root cause): once per kind, numbers aside."""
+        latest = self.core.supervisor.latest_fault
+        if latest is None or latest == root:
+            return
+        kind = re.sub(r'[-+]?\d[\d.]*', '#', latest)
+        if kind in self._later_fault_kinds or kind == re.sub(r'[-+]?\d[\d.]*', '#', root):
+            return
+        self._later_fault_kinds.add(kind)
+        self.get_logger().warn(f'FAULT still {root!r}; since then also: {latest}')
 
     def _publish_joint_state(self, state, stamp_s: float) -> None:
         message = JointState(name=[self.parameters['joint_name']], position=[state.opening_m],
@@ -310,6 +365,11 @@ class ControllerNode(Node):
                   'stamps_stale': f'{self._stamps_stale} samples with stamps off the clock',
                   'force_zero_n': ', '.join(f'finger {i + 1} {offset:+.3f}' for i, offset in
                                             enumerate(self.core.force_zero.offsets))}
+        supervisor = self.core.supervisor
+        if state.mode == Mode.FAULT:
+            # The detail is the root cause; what was reported since is beside it.
+            values['fault_latest'] = supervisor.latest_fault or state.detail
+            values['faults_since_root'] = supervisor.later_faults
         publish_status(self, self.diagnostics_pub, status, values)
 
 

@@ -11,7 +11,9 @@ ROS-free. Modes (gripper_msgs/GripperState numbers, :class:`gripper_control.mode
 - APPROACHING: travel time-optimally to just short of the expected width, then close slowly
   (:class:`gripper_control.force_control.ApproachController`) until the force shows contact.
 - FORCE_CONTROL -> HOLDING: the force loop, then 0 V in the dead band (self-locking screw).
-- FAULT: set by the controller on a faulted or stale measurement; 0 V; intents refused.
+- FAULT: set by the controller on a faulted or stale measurement; 0 V; intents refused. The
+  first fault stays the detail (the root cause) until FAULT is left; later ones are kept
+  beside it (``latest_fault``).
 
 Every mode change, with what makes it, is in :data:`TRANSITION_TABLE`; ``Supervisor._enter`` is
 the only place the mode changes, and it refuses a change the table does not list.
@@ -149,6 +151,8 @@ class Supervisor:
         self.stall = StallDetector(self.config.stall_window_s, self.config.stall_progress_m)
         self._mode = Mode.IDLE      # the initial mode; every change goes through _enter
         self.detail = 'idle'
+        self.latest_fault: str | None = None   # in FAULT: the newest fault (detail: the first)
+        self.later_faults = 0                  # faults reported while FAULT was latched
         self.stalled = False
         self.intent: OpeningIntent | ForceIntent | None = None
         self.target_opening_m: float | None = None
@@ -176,6 +180,8 @@ class Supervisor:
                                   f'table ({detail})')
         self._mode = mode
         self.detail = detail
+        if mode != Mode.FAULT:
+            self.latest_fault, self.later_faults = None, 0
 
     # Intents (already validated) -------------------------------------------------------------
 
@@ -236,11 +242,20 @@ class Supervisor:
         self._enter(Mode.IDLE, reason)
 
     def fault(self, reason: str) -> None:
-        """FAULT with 0 V (``reason`` starts with a :class:`gripper_control.modes.Fault` code);
-        a fault already active only takes the new reason."""
-        if self.mode != Mode.FAULT:
-            self._halt(reason)
+        """FAULT with 0 V (``reason`` starts with a :class:`gripper_control.modes.Fault` code).
+
+        The first fault is the root cause and stays the detail while FAULT is latched: a
+        later one (the stale data that follows a sensor fault on a loaded machine, the
+        stream's age growing each cycle) is kept in ``latest_fault`` and counted in
+        ``later_faults``, never in its place."""
+        if self.mode == Mode.FAULT:
+            self.latest_fault = reason
+            self.later_faults += 1
+            return
+        self._halt(reason)
         self._enter(Mode.FAULT, reason)
+        self.latest_fault = reason
+        self.later_faults = 0
 
     def goal_status(self) -> GoalStatus | None:
         return self._goal

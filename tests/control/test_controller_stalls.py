@@ -85,3 +85,34 @@ def test_the_approach_gap_covers_a_stall_at_full_speed(description):
     speed = model.free_speed_m_per_s()
     needed_m = speed * WATCHDOG_S + speed / model.c2_per_s
     assert ControllerConfig().approach_gap_m >= needed_m, f'{needed_m * 1e3:.2f} mm needed'
+
+
+def test_the_node_takes_the_samples_that_waited_through_its_own_stall():
+    """After the controller process was held up, its executor runs the watchdog before the
+    subscription: ControllerNode._held_up skips the calls that would judge the data stale
+    until a sample is taken, for STALL_GRACE_S after the first hold-up since the latest
+    sample; a call on time, or any call after the grace, judges as before."""
+    from types import SimpleNamespace
+
+    from gripper_control.controller_node import STALL_GRACE_S, ControllerNode
+    limit_s = ControllerConfig().stale_timeout_s
+    node = SimpleNamespace(_last_timer_s=None, _last_arrival_s=None, _grace_until_s=0.0,
+                           _grace_for=-1.0, core=SimpleNamespace(config=ControllerConfig()))
+
+    def skipped(now_s: float) -> bool:
+        return ControllerNode._held_up(node, now_s, 0.02)
+
+    node._last_arrival_s = 1.0
+    assert not skipped(1.0) and not skipped(1.02)
+    assert not skipped(1.1)                    # held up 80 ms, the data fresh: judged
+    assert skipped(1.1 + limit_s + 0.3)        # held up past the stale limit: skipped ...
+    assert skipped(1.1 + limit_s + 0.32)       # ... and on time within the grace
+    node._last_arrival_s = 1.1 + limit_s + 0.33   # the sample that waited is taken
+    assert not skipped(1.1 + limit_s + 0.34)
+    # The driver dies: calls on time judge the data stale at the limit, as without a stall.
+    start_s = node._last_arrival_s
+    assert not any(skipped(start_s + 0.02 * k) for k in range(1, 40))
+    # Stalls without a sample: one grace, then judged however late the calls come.
+    node._last_timer_s, node._last_arrival_s = 10.0, 10.0
+    assert skipped(11.0)
+    assert not skipped(11.0 + STALL_GRACE_S) and not skipped(12.0)

@@ -113,6 +113,32 @@ def test_measurement_fault_zeroes_the_voltage(feed):
     assert 'potentiometer stuck' in result.state.detail    # the driver's reason, quoted
 
 
+def test_the_first_fault_stays_the_detail_while_fault_is_latched(feed):
+    """A sensor fault, then the stale data that follows it (the driver stalls): the detail
+    keeps the root cause, the later fault is kept beside it; out of FAULT a new fault is a
+    new root cause."""
+    feed.c.set_opening(0.03)
+    feed(0.05)
+    result = feed(0.05, fault=True, reason='saturated: strain gauge 6 saturated')
+    assert result.state.mode == Mode.FAULT
+    for _ in range(int(feed.c.config.stale_timeout_s / DT) + 5):
+        result = feed(0.05, new=False)   # no new sample: stale on top of the sensor fault
+    assert result.state.mode == Mode.FAULT
+    assert refusal_code(result.state.detail) == Fault.SENSOR_FAULT
+    assert 'saturated' in result.state.detail, result.state.detail
+    supervisor = feed.c.supervisor
+    assert refusal_code(supervisor.latest_fault) == Fault.STALE_DATA
+    assert supervisor.later_faults > 0
+    refused = feed.c.set_opening(0.03)
+    assert not refused.success and 'saturated' in refused.message
+    for _ in range(int((feed.c.config.fault_recovery_s + 0.1) / DT)):
+        result = feed(0.05)
+    assert result.state.mode == Mode.IDLE and supervisor.latest_fault is None
+    for _ in range(int(feed.c.config.stale_timeout_s / DT) + 5):
+        result = feed(0.05, new=False)
+    assert refusal_code(result.state.detail) == Fault.STALE_DATA
+
+
 def test_stop_holds_with_zero_voltage(feed):
     feed.c.set_opening(0.03)
     feed(0.05)

@@ -9,12 +9,14 @@ controller say.
 from __future__ import annotations
 
 import math
+import signal
 import time
 
 import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from gripper_common.reasons import parse_coded
+from gripper_common.stamps import header_stamp_s
 from gripper_control.modes import Fault, Refusal, refusal_code
 from gripper_driver.fault_monitor import SensorFault
 from gripper_driver.safety import VoltageGate
@@ -38,15 +40,49 @@ def _fault_sample(rig: Rig, *codes: SensorFault, timeout_s: float = 3.0) -> Sens
         timeout_s, f'a driver fault {[str(code) for code in codes]}')
 
 
-def _start_move(rig: Rig, opening: float = FAR_M, moving_s: float = 0.5) -> float:
-    reply = rig.gripper.set_opening(opening)
-    assert reply.success, reply.message
-    start = rig.device.status()['opening_m']
-    wait_until(lambda: abs(rig.device.status()['opening_m'] - start) > 2e-3, 5.0,
-               'the move under way')
-    time.sleep(max(0.0, moving_s - 0.2))
-    assert rig.device.status()['voltage_v'] != 0.0
-    return rig.device.status()['opening_m']
+# What a FAULT detail (or the refusal quoting it) says when the sensor stream paused: the
+# controller's own stale limit, or the driver's, quoted as a sensor fault.
+STREAM_PAUSED = (f'{Fault.STALE_DATA}: ', f'{Fault.SENSOR_FAULT}: {SensorFault.STALE}: ')
+
+
+def _stream_paused_since(rig: Rig, after: float) -> str | None:
+    """The detail of a FAULT for a paused sensor stream stamped after ``after``, if any."""
+    return next((m.detail for m in rig.gripper.state.snapshot()
+                 if header_stamp_s(m) > after and m.mode == GripperState.FAULT and
+                 m.detail.startswith(STREAM_PAUSED)), None)
+
+
+def _start_move(rig: Rig, opening: float = FAR_M, moving_s: float = 0.5,
+                budget_s: float = 20.0) -> float:
+    """set_opening, and return the true opening once the fingers have moved for about
+    ``moving_s``, driven. The fault a test injects comes after this: a FAULT for a paused
+    sensor stream before it (on a starved core the samples can stop reaching the controller
+    for more than its 0.5 s stale limit: it refuses or ends the move, as it must) is no part
+    of the test, and the move is asked again once the controller takes requests. Any other
+    refusal, or a move that stops on its own, fails the test."""
+    deadline = time.monotonic() + budget_s
+    while True:
+        after = ros_now(rig.gripper.ros)
+        reply = rig.gripper.set_opening(opening)
+        if reply.success:
+            start = rig.device.status()['opening_m']
+            wait_until(lambda start=start, after=after:
+                       abs(rig.device.status()['opening_m'] - start) > 2e-3 or
+                       _stream_paused_since(rig, after) is not None, 5.0, 'the move under way')
+            if _stream_paused_since(rig, after) is None:
+                time.sleep(max(0.0, moving_s - 0.2))
+                voltage_v = rig.device.status()['voltage_v']
+                if _stream_paused_since(rig, after) is None:
+                    assert voltage_v != 0.0, f'the move stopped: {rig.gripper.describe()}'
+                    return rig.device.status()['opening_m']
+            why = _stream_paused_since(rig, after)
+        else:
+            assert refusal_code(reply.message) == Refusal.IN_FAULT and \
+                any(f'({words}' in reply.message for words in STREAM_PAUSED), reply.message
+            why = reply.message
+        assert time.monotonic() < deadline, f'no move under way in {budget_s} s: {why}'
+        rig.notes.append(f'move asked again after a paused sensor stream: {why}')
+        rig.stop_out_of_fault()
 
 
 def _assert_motion_stopped(rig: Rig) -> None:
@@ -94,8 +130,10 @@ def _quoting(*codes: SensorFault) -> tuple[str, ...]:
     return tuple(f'{code}: ' for code in codes)
 
 
-def _controller_fault(rig: Rig, words: str | tuple[str, ...]) -> dict:
-    state = rig.gripper.wait_mode(GripperState.FAULT, timeout_s=3.0)
+def _controller_fault(rig: Rig, words: str | tuple[str, ...], after: float) -> dict:
+    """The controller's FAULT since ``after`` (the injection) names the fault in its state
+    and on /diagnostics: the detail is the first fault, the root cause, however many follow."""
+    state = rig.gripper.wait_mode(GripperState.FAULT, timeout_s=3.0, after=after)
     assert _says(state.detail, words), state.detail
     values = rig.diagnostics.fresh(CONTROLLER, lambda v: v['mode'] == 'FAULT', 5.0)
     assert values['_level'] == ERROR and _says(values['_message'], words), values
@@ -122,9 +160,10 @@ def test_gauge_open_during_hold(suite):
     suite.gripper.grasp(suite.device)
     time.sleep(0.3)
     held = suite.device.status()['opening_m']
+    injected = ros_now(suite.gripper.ros)
     suite.device.control('gauge_open 3')
     _fault_sample(suite, SensorFault.SATURATED)
-    _controller_fault(suite, _quoting(SensorFault.SATURATED))
+    _controller_fault(suite, _quoting(SensorFault.SATURATED), injected)
     _driver_fault(suite, SensorFault.SATURATED)
     openings = true_openings(suite.device, 0.5)
     assert suite.device.status()['voltage_v'] == 0.0
@@ -136,9 +175,10 @@ def test_gauge_open_during_move(suite):
     """Gauge 6 opens mid-move: the voltage is zero within one command timeout and the fingers
     stop; the fault is on sensors, state and /diagnostics; ``clear`` recovers."""
     _start_move(suite)
+    injected = ros_now(suite.gripper.ros)
     suite.device.control('gauge_open 6')
     _assert_motion_stopped(suite)
-    _controller_fault(suite, _quoting(SensorFault.SATURATED))
+    _controller_fault(suite, _quoting(SensorFault.SATURATED), injected)
     _driver_fault(suite, SensorFault.SATURATED)
     _assert_recovers(suite)
 
@@ -147,9 +187,10 @@ def test_gauge_stuck_during_move(suite):
     """Gauge 2 freezes mid-move: after ``frozen_samples`` (50, 0.1 s) identical readings the
     driver faults ('strain gauge 2 stuck'), the voltage is zero, the fingers stop."""
     _start_move(suite)
+    injected = ros_now(suite.gripper.ros)
     suite.device.control('gauge_stuck 2')
     _assert_motion_stopped(suite)
-    _controller_fault(suite, _quoting(SensorFault.GAUGE_STUCK))
+    _controller_fault(suite, _quoting(SensorFault.GAUGE_STUCK), injected)
     _driver_fault(suite, SensorFault.GAUGE_STUCK)
     _assert_recovers(suite)
 
@@ -240,12 +281,13 @@ def test_link_cut_mid_move_and_restored(suite):
     link returns the driver reconnects, its first command is 0 V, and after the recovery time
     the suite is IDLE and accepts commands."""
     _start_move(suite)
+    injected = ros_now(suite.gripper.ros)
     suite.device.control('link_cut 3.0')   # long enough for both nodes' 1 Hz diagnostics
     fault = _fault_sample(suite, SensorFault.LINK_LOST, SensorFault.STALE)
     assert fault.armature_voltage == 0.0
     # The controller quotes the driver's fault, or reports its own stale data.
     _controller_fault(suite, (*_quoting(SensorFault.LINK_LOST, SensorFault.STALE),
-                              f'{Fault.STALE_DATA}: '))
+                              f'{Fault.STALE_DATA}: '), injected)
     _driver_fault(suite, SensorFault.LINK_LOST, SensorFault.STALE)
     during = suite.device.status()
     suite.notes.append(f'link cut: device voltage during the cut {during["voltage_v"]} V')
@@ -315,6 +357,33 @@ def test_controller_killed_mid_move(ros, suite):
     assert abs(suite.device.status()['opening_m'] - stopped_at) < 2e-5
     wait_until(lambda: suite.gripper.mode() == GripperState.IDLE, 5.0,
                f'the restarted controller IDLE ({suite.gripper.describe()})')
+    _assert_accepts_commands(suite)
+
+
+def test_controller_held_up_steps_on_the_samples_that_waited(suite):
+    """The controller process is held up for 0.7 s (SIGSTOP; a starved core held it up 0.95 s)
+    while the driver samples on. When it runs again the newest sample is fresh: it steps on
+    it. It must not judge the data stale on the way (after a stall its timers run before its
+    subscription): no stale_data FAULT in the 0.5 s after it resumes, the stale limit, where
+    only a judgement that counted the hold-up could find one. (The waiting samples are less
+    than the 1 s of stamp_max_age_s old. A sensor fault the driver reports is the driver's
+    judgement, not this one: on a starved core its own 0.2 s stale limit was seen to trip as
+    the controller resumed.)"""
+    controller = suite.processes['controller']
+    stopped = ros_now(suite.gripper.ros)
+    controller.send(signal.SIGSTOP)
+    try:
+        time.sleep(0.7)
+    finally:
+        controller.send(signal.SIGCONT)
+    resumed = ros_now(suite.gripper.ros)
+    suite.gripper.state.wait_for(lambda m: header_stamp_s(m) > resumed + 0.5, 10.0,
+                                 'the controller 0.5 s after it resumed')
+    faults = [f'{header_stamp_s(m) - resumed:+.3f} s: {m.detail}'
+              for m in suite.gripper.state.snapshot()
+              if stopped < header_stamp_s(m) < resumed + 0.5 and m.mode == GripperState.FAULT
+              and refusal_code(m.detail) == Fault.STALE_DATA]
+    assert not faults, faults
     _assert_accepts_commands(suite)
 
 
