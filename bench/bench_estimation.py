@@ -17,6 +17,12 @@ Scenario set: proper grasps (a grid of holding forces 1.5-24 N x contact points 
 faces, no tangential force), tilted grasps (tangential force proportional to F_z, or constant),
 edge contacts (1.5 mm from an edge) and one-finger contacts (bolted object off centre).
 
+Imperfect units (``--units N``, default 20): the same scenario set on N seeded simulated units
+(gripper_sim.gauges.GaugeUnit.numbered: gauge placement and angles, gauge-factor spread,
+the 45-degree gauges' Poisson pickup, transverse sensitivity, zero offsets, a contact patch)
+at the report era's 0.8 uE noise, the estimator on its nominal model and tared once with the
+fingers open: what an uncalibrated real gripper would give.
+
 Cross-check: the forward model + white gaussian noise (no simulator), as before.
 """
 
@@ -37,6 +43,7 @@ from gripper_estimation.grasp import FingerContactView, GraspClass, GraspConfig,
 from gripper_estimation.inverse import ContactSolver, FaceExtent, full_inverse, model_strains
 from gripper_estimation.neural import DEFAULT_MODEL_FILE, OneHiddenLayerNetwork, report_network
 from gripper_estimation.train import sample_contacts
+from gripper_sim.gauges import GaugeUnit
 from gripper_sim.scenario import ObjectSpec, Scenario
 from gripper_sim.sensors import SensorConfig
 from gripper_sim.simulator import Simulator
@@ -92,15 +99,16 @@ def truth_class(face, grasp_config, truth) -> GraspClass:
     return classify_grasp(views, face, grasp_config, truth.holding_force_n)[0]
 
 
-def run_scenario(description, spec, force_n, noise, estimators, seed):
-    """Run one scenario; returns a list of (truth, {method: result}) for the scored outputs."""
+def run_scenario(description, spec, force_n, sensor_config, estimators, seed, gauges=None):
+    """Run one scenario on the gauges ``gauges`` (a GaugeUnit; None: the exact model); returns a
+    list of (truth, {method: result}) for the scored outputs."""
     # Opening for the wanted force: F_i = k p_i, p_i = w/2 -+ c - x/2 (gripper_sim.scenario).
     if spec.centre_offset_m == 0.0:
         opening = spec.width_m - 2.0 * force_n / STIFFNESS
     else:  # finger 1 touches alone: p1 = force / k, p2 = p1 + 2c < 0
         opening = spec.width_m - 2.0 * spec.centre_offset_m - 2.0 * force_n / STIFFNESS
     sim = Simulator(description, Scenario('free', object=None, initial_opening_m=opening),
-                    seed=seed, sensor_config=SensorConfig(strain_noise=noise))
+                    seed=seed, sensor_config=sensor_config, gauges=gauges)
     calibration = Calibration(description.potentiometer, description.bridge)
     dt = 1.0 / RATE_HZ
     scored = []
@@ -121,63 +129,96 @@ def run_scenario(description, spec, force_n, noise, estimators, seed):
 
 
 def simulator_benchmark(description, quick: bool, network_ok: bool) -> None:
-    face = FaceExtent.from_params(description.beam)
-    grasp_config = GraspConfig()
+    """The exact gauge model (the estimator's own equations) at default and 3x noise."""
     methods = METHODS if network_ok else METHODS[:2]
     scenarios = scenario_set(quick)
     for factor in (1.0, 3.0):
-        noise = SensorConfig().strain_noise * factor
-        config = ContactEstimatorConfig(strain_sigma=noise)
+        sensor_config = SensorConfig(strain_noise=SensorConfig().strain_noise * factor)
+        config = ContactEstimatorConfig(strain_sigma=sensor_config.strain_noise)
         started = time.perf_counter()
-        rows = []  # (kind, truth, truth class, {method: result})
-        for index, (kind, force, spec) in enumerate(scenarios):
-            estimators = {m: ContactEstimator(replace(config, method=m), description)
-                          for m in methods}
-            for truth, results in run_scenario(description, spec, force, noise, estimators,
-                                               seed=index):
-                rows.append((kind, truth, truth_class(face, grasp_config, truth), results))
-        print(f'=== simulator, noise {factor:g}x ({noise:.2g} strain/sample), '
-              f'{len(scenarios)} scenarios, {len(rows)} scored outputs, '
-              f'{time.perf_counter() - started:.0f} s ===')
-        print(f'node config: filter_samples {config.filter_samples}, location_filter_samples '
-              f'{config.location_filter_samples}, tangential prior sigma '
-              f'{config.tangential_prior_sigma_n} N, significance k '
-              f'{config.tangential_significance_k}')
-        header = f'{"method":<10}{"hold RMS N":>11}{"% 25N":>7}'
-        header += ''.join(f'{f"loc {lo:.0f}-{hi:.0f}N":>11}' for lo, hi in BANDS_N)
-        header += f'{"in 2sd %":>9}{"class %":>8}  class % by kind'
-        print(header + '   (goal: <= 2 %, <= 1 mm, >= 95 %)')
-        for method in methods:
-            hold_err, loc_err, band_of, within, correct, kinds = [], [], [], [], [], {}
-            for kind, truth, expected, results in rows:
-                result = results[method]
-                ok = result.grasp == expected
-                correct.append(ok)
-                kinds.setdefault(kind, []).append(ok)
-                if not all(truth.in_contact):
-                    continue
-                hold_err.append(result.holding_force_n - truth.holding_force_n)
-                if kind != 'proper':
-                    continue
-                for i in range(2):
-                    finger = result.fingers[i]
-                    true_loc = truth.location_m[i] - (0.0, face.centre_y_m)
-                    error = finger.location_m - true_loc
-                    loc_err.append(float(error @ error))
-                    band_of.append(truth.holding_force_n)
-                    within.append(np.all(np.abs(error) <= 2.0 * finger.location_stddev_m))
-            hold = math.sqrt(np.mean(np.square(hold_err)))
-            loc_err, band_of = np.array(loc_err), np.array(band_of)
-            line = f'{method:<10}{hold:>11.3f}{100 * hold / FULL_SCALE_N:>7.2f}'
-            for lo, hi in BANDS_N:
-                sel = (band_of >= lo) & (band_of < hi)
-                value = math.sqrt(np.mean(loc_err[sel])) * 1e3 if np.any(sel) else math.nan
-                line += f'{value:>8.2f} mm'
-            line += f'{100 * np.mean(within):>9.1f}{100 * np.mean(correct):>8.1f}  '
-            line += ', '.join(f'{k} {100 * np.mean(v):.0f}' for k, v in kinds.items())
-            print(line)
-        print('(in 2sd %: proper-grasp location components within 2 reported stddevs; '
-              'decoupled/nn stddevs cover noise only)\n')
+        rows = scored_rows(description, scenarios, sensor_config, config, methods)
+        print(f'=== simulator, exact gauge model, noise {factor:g}x '
+              f'({sensor_config.strain_noise:.2g} strain/sample), {len(scenarios)} scenarios, '
+              f'{len(rows)} scored outputs, {time.perf_counter() - started:.0f} s ===')
+        print_scores(description, config, rows, methods)
+
+
+def units_benchmark(description, units: int, quick: bool, network_ok: bool) -> None:
+    """Seeded simulated units (gripper_sim.gauges: placement, gauge factors, Poisson pickup,
+    transverse sensitivity, zero offsets, a contact patch) at the report era's noise, the
+    estimator on its nominal model, tared once with the fingers open."""
+    methods = METHODS if network_ok else METHODS[:2]
+    scenarios = scenario_set(quick)
+    sensor_config = SensorConfig.report_era()
+    config = ContactEstimatorConfig(strain_sigma=sensor_config.strain_noise)
+    started = time.perf_counter()
+    rows = []
+    for unit in range(units):
+        gauges = GaugeUnit.numbered(description.beam, unit)
+        rows += scored_rows(description, scenarios, sensor_config, config, methods, gauges)
+    print(f'=== {units} simulated units, report-era noise ({sensor_config.strain_noise:.2g} '
+          f'strain/sample), nominal model (not calibrated), {len(scenarios)} scenarios each, '
+          f'{len(rows)} scored outputs, {time.perf_counter() - started:.0f} s ===')
+    print_scores(description, config, rows, methods)
+    print('(calibrated model and a network trained on calibration data: not yet; issue 14)\n')
+
+
+def scored_rows(description, scenarios, sensor_config, config, methods, gauges=None) -> list:
+    """(kind, truth, truth class, {method: result}) of every scored output of the set."""
+    face = FaceExtent.from_params(description.beam)
+    grasp_config = GraspConfig()
+    rows = []
+    for index, (kind, force, spec) in enumerate(scenarios):
+        estimators = {m: ContactEstimator(replace(config, method=m), description)
+                      for m in methods}
+        for truth, results in run_scenario(description, spec, force, sensor_config, estimators,
+                                           seed=index, gauges=gauges):
+            rows.append((kind, truth, truth_class(face, grasp_config, truth), results))
+    return rows
+
+
+def print_scores(description, config, rows, methods) -> None:
+    """Holding-force RMS, location RMS per force band, 2-sigma coverage and grasp class."""
+    face = FaceExtent.from_params(description.beam)
+    print(f'node config: filter_samples {config.filter_samples}, location_filter_samples '
+          f'{config.location_filter_samples}, tangential prior sigma '
+          f'{config.tangential_prior_sigma_n} N, significance k '
+          f'{config.tangential_significance_k}')
+    header = f'{"method":<10}{"hold RMS N":>11}{"% 25N":>7}'
+    header += ''.join(f'{f"loc {lo:.0f}-{hi:.0f}N":>11}' for lo, hi in BANDS_N)
+    header += f'{"in 2sd %":>9}{"class %":>8}  class % by kind'
+    print(header + '   (goal: <= 2 %, <= 1 mm, >= 95 %)')
+    for method in methods:
+        hold_err, loc_err, band_of, within, correct, kinds = [], [], [], [], [], {}
+        for kind, truth, expected, results in rows:
+            result = results[method]
+            ok = result.grasp == expected
+            correct.append(ok)
+            kinds.setdefault(kind, []).append(ok)
+            if not all(truth.in_contact):
+                continue
+            hold_err.append(result.holding_force_n - truth.holding_force_n)
+            if kind != 'proper':
+                continue
+            for i in range(2):
+                finger = result.fingers[i]
+                true_loc = truth.location_m[i] - (0.0, face.centre_y_m)
+                error = finger.location_m - true_loc
+                loc_err.append(float(error @ error))
+                band_of.append(truth.holding_force_n)
+                within.append(np.all(np.abs(error) <= 2.0 * finger.location_stddev_m))
+        hold = math.sqrt(np.mean(np.square(hold_err)))
+        loc_err, band_of = np.array(loc_err), np.array(band_of)
+        line = f'{method:<10}{hold:>11.3f}{100 * hold / FULL_SCALE_N:>7.2f}'
+        for lo, hi in BANDS_N:
+            sel = (band_of >= lo) & (band_of < hi)
+            value = math.sqrt(np.mean(loc_err[sel])) * 1e3 if np.any(sel) else math.nan
+            line += f'{value:>8.2f} mm'
+        line += f'{100 * np.mean(within):>9.1f}{100 * np.mean(correct):>8.1f}  '
+        line += ', '.join(f'{k} {100 * np.mean(v):.0f}' for k, v in kinds.items())
+        print(line)
+    print('(in 2sd %: proper-grasp location components within 2 reported stddevs; '
+          'decoupled/nn stddevs cover noise only)\n')
 
 
 def grasp_classes(face, config, force1, loc_face, holding, location_ok, tangential_ok=True,
@@ -328,6 +369,9 @@ def throughput(description, network) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--quick', action='store_true', help='smaller scenario grid')
+    parser.add_argument('--units', type=int, default=20,
+                        help='simulated units of the imperfect-gauge benchmark (default 20; 0: '
+                             'skip it)')
     args = parser.parse_args()
     description = GripperDescription.default()
     try:
@@ -339,6 +383,8 @@ def main() -> None:
     print('report network: evaluated only in the beam cross-check (its own decoupled domain, '
           'finger 1, gauges 1-3); it cannot be mapped to SI, see there\n')
     simulator_benchmark(description, args.quick, network is not None)
+    if args.units > 0:
+        units_benchmark(description, args.units, args.quick, network is not None)
     beam_cross_check(description, network, args.quick)
     throughput(description, network)
 

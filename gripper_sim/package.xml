@@ -9,7 +9,6 @@
 
   <exec_depend>gripper_description</exec_depend>
   <exec_depend>gripper_driver</exec_depend>
-  <exec_depend>gripper_estimation</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

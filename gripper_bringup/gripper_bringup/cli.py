@@ -59,6 +59,11 @@ def build_parser() -> argparse.ArgumentParser:
     demo = commands.add_parser('demo', help='bring the suite up on the virtual device and run a '
                                'scripted grasping session')
     demo.add_argument('--figure', default='out/demo.png', help='figure of the run (PNG)')
+    calibrate = commands.add_parser(
+        'calibrate', help='fit the gauges\' sensitivity to a bench recording with known loads '
+        '(no suite needed); writes the estimator\'s calibration_file')
+    calibrate.add_argument('recording', help='.npz: forces_n, locations_m, strains, noise_strain')
+    calibrate.add_argument('--out', required=True, help='calibration file to write (.npz)')
     record = commands.add_parser('record', help='record the suite\'s topics to MCAP')
     record.add_argument('file')
     record.add_argument('--duration', type=finite_float, default=0.0,
@@ -83,6 +88,8 @@ def main(argv: list[str] | None = None) -> None:
 
         from gripper_bringup.demo import run_demo
         sys.exit(run_demo(pathlib.Path(args.figure)))
+    if args.command == 'calibrate':
+        sys.exit(run_calibrate(args.recording, args.out))
     if args.command == 'set-force' and (args.force is None) == (args.level is None):
         parser.error('give a force in N or --level low|medium|high (one of them)')
     from gripper_bringup.cli_client import SuiteClient, SuiteNotRunning
@@ -94,6 +101,18 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(EXIT_NO_SUITE)
     except KeyboardInterrupt:
         sys.exit(0)
+
+
+def run_calibrate(recording: str, out: str) -> int:
+    """``gripper calibrate``: ROS-free, on files (exit 1 with the reason when refused)."""
+    from gripper_description.description import GripperDescription
+    from gripper_estimation.gauge_calibration import calibrate_recording
+    try:
+        print(calibrate_recording(recording, out, GripperDescription.default().beam))
+    except ValueError as error:      # CalibrationRefused is one
+        print(f'calibration refused: {error}', file=sys.stderr)
+        return EXIT_REFUSED
+    return 0
 
 
 def run_command(client, args) -> int:

@@ -4,11 +4,20 @@ ROS-free. This module is the project's one implementation of the equations of SP
 §4.1): the simulator computes its gauge strains with :func:`gripper_strains`, the estimator
 inverts them, and the controller's holding force is :func:`holding_force_n` (eq. 4.45).
 
-Conventions. Each finger carries an equivalent point force (F_x, F_y, F_z) at (d_x, d_y):
-F_z is the holding force, normal to the face; d_y is measured along the beam from the finger's
-lower front gauge, d_x is the horizontal offset (the torsion arm). With both fingers in
-contact, finger 2 sees (F_x, -F_y, F_z) in its own frame. The sign s is +1 for finger 1 and
--1 for finger 2. Gauges are indexed 0-7 here for gauges 1-8 of the report.
+Conventions. Each finger carries an equivalent point force at (d_x, d_y): F_z is the holding
+force, normal to the face; d_y is measured along the beam from the finger's lower front gauge,
+d_x is the horizontal offset (the torsion arm). Gauges are indexed 0-7 here for gauges 1-8 of
+the report.
+
+Sign convention (the ruling of SPEC §6). The formulas of :func:`finger_strains` take ONE set of
+force variables, F = (F_x, F_y, F_z), the force on finger 1 in finger 1's frame, for both
+fingers; finger 2's formulas are the same F with s = -1 (s = +1 for finger 1). The one flip
+between the fingers is that s, and only s. Finger 2's force in its own frame is
+(F_x, -F_y, F_z) (:func:`finger2_force`): that is what callers pass to
+:func:`gripper_strains` and what the estimator reports for finger 2, and
+:func:`gripper_strains` turns it back into F exactly once before applying s = -1. So F_y
+enters gauges 1, 2 with +F_y (1/A + d_z/S) and gauges 5, 6 with -F_y (1/A + d_z/S), and the
+side gauges 4, 8 with +F_y / A and -F_y / A.
 """
 from __future__ import annotations
 
@@ -60,8 +69,10 @@ class BeamSections:
 def finger_strains(sections: BeamSections, force_n, location_m, sign: float) -> np.ndarray:
     """Strains of one finger's four gauges (eqs 4.34-4.44).
 
-    ``force_n`` is (F_x, F_y, F_z) in the finger's own frame, ``location_m`` is (d_x, d_y);
-    both may carry leading batch dimensions. With S, A, T, Q of :class:`BeamSections`::
+    ``force_n`` is F = (F_x, F_y, F_z), the force on finger 1 in finger 1's frame, for either
+    finger (module docstring: not finger 2's own-frame force); ``sign`` is that finger's s;
+    ``location_m`` is the finger's (d_x, d_y). Both may carry leading batch dimensions. With
+    S, A, T, Q of :class:`BeamSections`::
 
         eps_lower = F_z d_y / S           + s F_y (1/A + d_z/S)
         eps_upper = F_z (d_y + d12) / S   + s F_y (1/A + d_z/S)
@@ -84,7 +95,11 @@ def finger_strains(sections: BeamSections, force_n, location_m, sign: float) -> 
 
 
 def finger2_force(force_finger1_n) -> np.ndarray:
-    """The force finger 2 sees in its own frame when finger 1 sees (F_x, F_y, F_z)."""
+    """The force finger 2 sees in its own frame when finger 1 sees (F_x, F_y, F_z).
+
+    (F_x, -F_y, F_z). The map is its own inverse: applied to finger 2's own-frame force it
+    gives back F, the force the formulas of :func:`finger_strains` take.
+    """
     force = np.array(force_finger1_n, dtype=float)
     force[..., 1] *= -1.0
     return force
@@ -94,12 +109,14 @@ def gripper_strains(sections: BeamSections, forces_n, locations_m) -> np.ndarray
     """The eight strains, gauges 1-8, from each finger's force (own frame) and location.
 
     ``forces_n`` and ``locations_m`` have shape (..., 2, 3) and (..., 2, 2): index 0 is
-    finger 1, index 1 finger 2. A finger out of contact has zero force.
+    finger 1, index 1 finger 2. A finger out of contact has zero force. Finger 2's own-frame
+    force is turned back into F (F_y -> -F_y, once) before its s = -1 formulas.
     """
     forces = np.asarray(forces_n, dtype=float)
     locations = np.asarray(locations_m, dtype=float)
+    common = (forces[..., 0, :], finger2_force(forces[..., 1, :]))
     return np.concatenate([
-        finger_strains(sections, forces[..., i, :], locations[..., i, :], FINGER_SIGNS[i])
+        finger_strains(sections, common[i], locations[..., i, :], FINGER_SIGNS[i])
         for i in range(2)], axis=-1)
 
 

@@ -1,19 +1,22 @@
 """ContactEstimator: the combining core behind the contact_estimator node (ROS-free).
 
 Per sample: validate the eight strains (NaN/inf, saturated, stuck gauge), subtract the tare
-offsets, average over two windows at the sensor rate, detect contact per finger on F_z
-(eq. 4.45) with hysteresis, then estimate by ``method``:
+offsets, average over two windows at the sensor rate, detect contact per finger as a rise of
+F_z (eq. 4.45) against the free reference with hysteresis, then estimate by ``method``:
 
 - "model": both fingers touching, :class:`inverse.ContactSolver`: the full inverse of
-  eqs 4.34-4.44 when the tangential force is significant (Mahalanobis distance of the ML F_t
-  from zero above ``tangential_significance_k``), otherwise the MAP estimate under the
-  tangential prior N(0, ``tangential_prior_sigma_n``^2), which is far better conditioned in d_y;
+  eqs 4.34-4.44 when the tangential force is significant (the side gauges' Mahalanobis
+  distance from what F_t = 0 predicts above ``tangential_significance_k``), otherwise the MAP
+  estimate under the tangential prior N(0, ``tangential_prior_sigma_n``^2), which is far
+  better conditioned in d_y;
 - "decoupled": eqs 4.45 and 5.49-5.51 per finger, F_x = F_y = 0 assumed (:mod:`single_finger`);
 - "nn": the trained one-hidden-layer network (:mod:`neural`).
 
 One finger touching: that finger's F_z (eq. 4.45) and, under the assumption F_x = F_y = 0,
 its location, marked ``location_valid=False`` and ``location_assumed=True``. The grasp is
-classified by :mod:`grasp`; zero drift is tracked out of contact by :mod:`tare`.
+classified by :mod:`grasp`. The zero offsets (:mod:`tare`) are the free reference: set by the
+start-up zero (the first second with the fingers free by the opening or by motion) or a tare
+judged on that evidence, and tracked while no finger touches.
 Locations are reported face-centred: x = d_x, y = d_y - face_centre_y_m.
 
 Two windows (moving averages of the raw strains). The holding force, contact detection and
@@ -33,6 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gripper_common.reasons import coded
 from gripper_description.description import GAUGE_COUNT, GripperDescription
 from gripper_estimation.beam import BeamSections, finger2_force, finger_holding_forces_n
 from gripper_estimation.contact_detection import ContactDetectionConfig, ContactDetector
@@ -40,7 +44,14 @@ from gripper_estimation.grasp import FingerContactView, GraspClass, GraspConfig,
 from gripper_estimation.inverse import ContactSolver, FaceExtent
 from gripper_estimation.neural import DEFAULT_MODEL_FILE, OneHiddenLayerNetwork
 from gripper_estimation.single_finger import single_finger_estimate
-from gripper_estimation.tare import TareConfig, ZeroTracker
+from gripper_estimation.tare import (
+    FreedomMonitor,
+    FreeOpening,
+    TareConfig,
+    TareEvidence,
+    ZeroTracker,
+    judge_tare,
+)
 from gripper_estimation.windows import RunningWindow
 
 METHODS = ('model', 'decoupled', 'nn')
@@ -69,7 +80,8 @@ class ContactEstimatorConfig:
     500 Hz); ``tangential_prior_sigma_n``: sigma of the gaussian prior on F_x, F_y of method
     "model" (small: proper grasps dominate; inf = no prior, the plain full inverse);
     ``tangential_significance_k``: the ML tangential force counts as present (tilt check, full
-    inverse reported) when its Mahalanobis distance from zero exceeds this;
+    inverse reported) when the side gauges' Mahalanobis distance from what F_t = 0 predicts
+    exceeds this;
     ``location_min_force_n`` / ``location_max_stddev_m``: below / above them a location is
     reported but not valid; ``model_file``: network for method "nn".
     """
@@ -159,6 +171,7 @@ class EstimatorDiagnostics:
     invalid_samples: int
     last_invalid_reason: str
     tare_stamp_s: float | None
+    free_reference: str | None = None  # how the zero was last set on a free state
 
 
 def _finger(in_contact, force, force_sd, location, location_sd, tangential, valid, assumed=False):
@@ -238,6 +251,10 @@ class ContactEstimator:
         }[self.config.method]
         self.detector = ContactDetector(self.config.contact)
         self.zero = ZeroTracker(self.config.tare)
+        self.freedom = FreedomMonitor(
+            self.config.tare,
+            FreeOpening.of(self.config.tare, description.stroke, self.config.grasp.object_width_m),
+            self._finger_fz_unit_sd)
         self._short = RunningWindow(self.config.filter_samples, GAUGE_COUNT)
         self._long = RunningWindow(self.config.location_filter_samples, GAUGE_COUNT)
         self._long_contact: tuple[bool, bool] = (False, False)  # the state _long started in
@@ -299,10 +316,9 @@ class ContactEstimator:
         self.zero.record(raw)
         self._short.append(raw)
         mean_raw = self._short.mean()
+        contact = self._zero_and_detect(float(stamp_s), mean_raw, opening_m)
         eps = mean_raw - self.zero.offsets
         fz = finger_holding_forces_n(self.sections, eps)
-        contact = self.detector.update(fz)
-        self.zero.track(stamp_s, mean_raw, contact[0] or contact[1])
         if contact != self._long_contact:  # restart the location window at every change
             self._long.reset()
             self._long_contact = contact
@@ -320,12 +336,34 @@ class ContactEstimator:
         return result
 
     def tare(self) -> tuple[bool, str]:
-        """Zero the gauges on the last readings; refused with a reason while in contact."""
-        ok, message = self.zero.tare(self._stamp_s, tuple(self.detector.in_contact))
-        if ok:
-            self._short.reset()
-            self._long.reset()
-        return ok, message
+        """Zero the gauges on the last ``window_samples`` readings if the evidence says the
+        fingers are free (:func:`tare.judge_tare`); (ok, ``"<code>: <text>"``): a
+        :class:`tare.TareEvidence` naming the evidence, or a :class:`tare.TareRefusal`
+        (in contact, too few readings, no evidence) with the reason."""
+        return self._tare(user_word=False)
+
+    def tare_free(self) -> tuple[bool, str]:
+        """Zero the gauges on the user's word that no finger touches, whatever the evidence
+        (refused only with too few readings)."""
+        return self._tare(user_word=True)
+
+    def _tare(self, user_word: bool) -> tuple[bool, str]:
+        needed = self.config.tare.window_samples
+        verdict, text = judge_tare(
+            readings=self.zero.window_readings, needed=needed, window=self.freedom.window(),
+            free_opening=self.freedom.free_opening, referenced=self.detector.referenced,
+            in_contact=self.detector.in_contact, rise_n=self.detector.rise_n,
+            on_threshold_n=self.config.contact.on_threshold_n,
+            reference=self.zero.reference, user_word=user_word)
+        if not isinstance(verdict, TareEvidence):
+            return False, coded(verdict, text)
+        used = self.zero.zero_on_window(
+            self._stamp_s, f'the tare at t={self._stamp_s:.2f} s ({verdict.value})')
+        self.detector.set_reference(finger_holding_forces_n(self.sections, self.zero.offsets))
+        self.detector.reset()
+        self._short.reset()
+        self._long.reset()
+        return True, coded(verdict, f'tared on {used} readings: fingers free by {text}')
 
     def diagnostics(self) -> EstimatorDiagnostics:
         return EstimatorDiagnostics(
@@ -337,7 +375,38 @@ class ContactEstimator:
             invalid_samples=self._invalid_samples,
             last_invalid_reason=self._last_invalid_reason,
             tare_stamp_s=self.zero.tare_stamp_s,
+            free_reference=self.zero.reference,
         )
+
+    # The free reference and contact ------------------------------------------------------
+
+    def _zero_and_detect(self, stamp_s: float, mean_raw: np.ndarray,
+                         opening_m: float | None) -> tuple[bool, bool]:
+        """One sample of the zero and of contact detection (:mod:`tare`).
+
+        The evidence first (the opening, the motion window); while the start-up zero is not
+        done, a sample with the fingers free by the opening or by motion goes into it. Contact
+        is then a rise of F_z (eq. 4.45 of the short window) against the free reference, F_z
+        of the zero offsets. Last, the tracker: fast while free by the opening or by motion,
+        slow while only the reference says free, not at all without a reference, during the
+        start-up zero or while a finger touches or a force changed with the opening."""
+        force_raw_n = finger_holding_forces_n(self.sections, mean_raw)
+        self.freedom.observe(opening_m, force_raw_n)
+        touching = self.detector.referenced and (self.detector.in_contact[0]
+                                                 or self.detector.in_contact[1])
+        free_by = None if touching else self.freedom.free_by
+        starting = free_by is not None and not self.zero.startup_done
+        if starting:
+            self.zero.startup(stamp_s, mean_raw, free_by)
+        elif not self.zero.startup_done:
+            self.zero.startup_pause()
+        self.detector.set_reference(finger_holding_forces_n(self.sections, self.zero.offsets),
+                                    referenced=self.zero.referenced)
+        contact = self.detector.update(force_raw_n)
+        hold = (starting or not self.zero.referenced or contact[0] or contact[1]
+                or self.freedom.moving_contact)
+        self.zero.track(stamp_s, mean_raw, any_contact=hold, fast=free_by is not None)
+        return contact
 
     # Cases -------------------------------------------------------------------------------
 
@@ -430,7 +499,7 @@ class ContactEstimator:
             return PairEstimate(
                 force1_n=np.array([0.0, 0.0, short.force_z_n]),
                 force_stddev_n=np.array([math.inf, math.inf, holding_sd]),
-                locations_m=(np.zeros(2), np.zeros(2) + self.face.centre_y_m),
+                locations_m=(np.array([0.0, self.face.centre_y_m]),) * 2,  # face centres
                 location_stddevs_m=(np.full(2, np.inf),) * 2,
                 residual=short.chi2,
                 tangential_valid=False,

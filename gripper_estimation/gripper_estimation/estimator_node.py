@@ -19,13 +19,20 @@ from the face into the object (F_z = holding force); y along the beam, from the 
 towards the tip; x completes a right-handed frame. Force in N; torque in N m is the moment of
 the contact force about the face centre, torque = r x F with r = (x, y, 0) the contact location.
 
-Service ``tare`` (std_srvs/Trigger) zeroes the gauges through the core, which refuses while a
-finger is in contact and says why. ``/diagnostics`` once per second: input and estimate rates,
-residual, drift per gauge, tare state, invalid count and the last reason.
+Service ``tare`` (std_srvs/Trigger) zeroes the gauges through the core when the evidence says
+the fingers are free (the opening far from the object, the fingers moving without a force
+change, or no force rise against the free reference) and refuses on evidence of contact or
+with no evidence; ``tare_free`` (std_srvs/Trigger) zeroes them on the user's word, whatever
+the evidence. Both reply ``"<code>: <text>"`` (gripper_estimation.tare.TareEvidence /
+TareRefusal). Without any tare the core zeroes itself in the first second with the fingers
+free by the opening or by motion (the start-up zero). ``/diagnostics`` once per second: input
+and estimate rates, residual, drift and offset per gauge, tare state, free reference, invalid
+count and the last reason.
 
 Parameters (declared with ranges; the gripper description comes from DeclaredParameters):
 ``method`` (model | decoupled | nn), ``model_file`` (empty = the shipped network), contact
-thresholds, noise sigma, filter window, residual limit, tare window, grasp-check thresholds.
+thresholds, noise sigma, filter window, residual limit, tare window and evidence, start-up
+zero, grasp-check thresholds.
 A bad value or an unloadable model file at start-up ends the node (exit code 2, the reason
 names the parameter or the file). At run time a change is checked first (refused with a
 reason), then recorded; the next sensor sample rebuilds the core with it, keeping the tare.
@@ -95,6 +102,12 @@ NODE_PARAMETERS = [
                   'fault, misalignment or a load the model lacks); dimensionless', 0.1, 1.0e6),
     ParameterSpec('tare_window_samples', _DEFAULTS.tare.window_samples,
                   'readings averaged by a tare, samples', 1, 100000),
+    ParameterSpec('tare_free_opening_margin_m', _DEFAULTS.tare.free_opening_margin_m,
+                  'the fingers are free by the opening from object_width_m plus this, m (with '
+                  'no object width: the open quarter of the stroke)', 0.0, 0.1),
+    ParameterSpec('startup_zero_s', _DEFAULTS.tare.startup_s,
+                  'the start-up zero averages this long of samples with the fingers free by '
+                  'the opening or by motion, s', 0.0, 60.0),
     ParameterSpec('grasp_edge_margin_m', _DEFAULTS.grasp.edge_margin_m,
                   'a contact closer than this to a face edge is an improper grasp, m',
                   0.0, 0.05),
@@ -143,7 +156,9 @@ def estimator_config(values: Mapping[str, Any]) -> tuple[ContactEstimatorConfig 
         grasp=replace(GraspConfig(), edge_margin_m=values['grasp_edge_margin_m'],
                       tangential_fraction=values['grasp_tangential_fraction'],
                       object_width_m=width_m if width_m > 0.0 else None),
-        tare=replace(TareConfig(), window_samples=values['tare_window_samples']),
+        tare=replace(TareConfig(), window_samples=values['tare_window_samples'],
+                     free_opening_margin_m=values['tare_free_opening_margin_m'],
+                     startup_s=values['startup_zero_s']),
         validity=replace(ValidityConfig(), residual_limit=values['residual_limit']),
         model_file=model_path(values['model_file']),
     )
@@ -190,6 +205,7 @@ class EstimatorNode(Node):
             SensorReadings, 'sensors', self._on_sensors, qos_profile_sensor_data)
         # Single-threaded executor: the tare reply and the samples never run concurrently.
         self.create_service(Trigger, 'tare', self._on_tare)
+        self.create_service(Trigger, 'tare_free', self._on_tare_free)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
         self.get_logger().info(
             f'estimating with method {config.method} from {self.sensors_sub.topic_name}')
@@ -277,6 +293,16 @@ class EstimatorNode(Node):
             self.get_logger().warn(response.message)
         return response
 
+    def _on_tare_free(self, request: Trigger.Request,
+                      response: Trigger.Response) -> Trigger.Response:
+        response.success, response.message = self.core.tare_free()
+        if response.success:
+            self.get_logger().info(f"tare_free: zeroed on the user's word, not on evidence: "
+                                   f'{response.message}')
+        else:
+            self.get_logger().warn(f'tare_free: {response.message}')
+        return response
+
     # diagnostics --------------------------------------------------------------------------
     def _publish_diagnostics(self) -> None:
         rates_hz = self._rates.rates_hz()
@@ -293,6 +319,7 @@ class EstimatorNode(Node):
             'residual': f'{core.residual:.3g}',
             'force_z_mismatch_n': f'{core.force_z_mismatch_n:.3g}',
             'tare_state': tare_state,
+            'free_reference': core.free_reference or "none: the gauges' nominal zero",
             **{f'drift_gauge_{i + 1}': f'{d:.3e}' for i, d in enumerate(core.drift)},
             **{f'offset_gauge_{i + 1}': f'{o:.3e}' for i, o in enumerate(core.offsets)},
             'invalid_count': self._invalid_count,

@@ -32,7 +32,10 @@ class GraspConfig:
     ``tangential_fraction``: |(F_x, F_y)| above this fraction of F_z (and above
     ``min_tangential_n``) means a tilted object, provided the estimator found the tangential
     force significant (:class:`FingerContactView`); ``min_holding_force_n``: below it the grasp
-    is not secure; ``object_width_m`` with ``opening_tolerance_m``: optional opening check.
+    is not secure; ``object_width_m`` with ``opening_tolerance_m``: optional opening check;
+    ``friction_coefficient``: a tangential force beyond the friction cone |F_t| <= mu F_z is
+    implausible for a held object (it would slide, or a load the model lacks is read as one)
+    and never PROPER, whatever its significance.
     """
 
     edge_margin_m: float = 0.003
@@ -41,6 +44,7 @@ class GraspConfig:
     min_holding_force_n: float = 1.0
     object_width_m: float | None = None
     opening_tolerance_m: float = 0.002
+    friction_coefficient: float = 0.5
 
     def check(self) -> str | None:
         for name in (
@@ -49,6 +53,7 @@ class GraspConfig:
             'min_tangential_n',
             'min_holding_force_n',
             'opening_tolerance_m',
+            'friction_coefficient',
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
@@ -86,6 +91,22 @@ def edge_report(face: FaceExtent, location_m) -> tuple[float, str]:
     return min(edges)
 
 
+def friction_cone_problems(fingers, friction_coefficient: float) -> list[str]:
+    """Each finger whose estimated tangential force lies outside its friction cone
+    |(F_x, F_y)| <= mu F_z, with by how much (plausibility: a held object cannot carry it)."""
+    problems = []
+    for i, finger in enumerate(fingers):
+        if not finger.tangential_valid:
+            continue
+        fx, fy, fz = (float(v) for v in finger.force_n)
+        tangential_n, cone_n = math.hypot(fx, fy), friction_coefficient * max(fz, 0.0)
+        if tangential_n > cone_n:
+            problems.append(f'finger {i + 1} tangential force {tangential_n:.1f} N beyond its '
+                            f'friction cone ({friction_coefficient:g} x {fz:.1f} N) by '
+                            f'{tangential_n - cone_n:.1f} N')
+    return problems
+
+
 def classify_grasp(
     fingers: tuple[FingerContactView, FingerContactView],
     face: FaceExtent,
@@ -121,6 +142,7 @@ def classify_grasp(
             problems.append(
                 f'finger {i + 1} contact {distance_m * 1e3:.0f} mm from the {edge} edge'
             )
+    problems += friction_cone_problems(fingers, config.friction_coefficient)
     force = fingers[0].force_n
     if fingers[0].tangential_valid and fingers[0].tangential_significant is not False:
         tangential_n = float(math.hypot(force[0], force[1]))

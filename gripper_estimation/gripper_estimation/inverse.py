@@ -1,21 +1,33 @@
 """Full inverse of the gauge model: seven contact unknowns from the eight strains (SPEC §6).
 
 ROS-free. With both fingers in contact the unknowns are
-theta = (F_x, F_y, F_z, d_x1, d_y1, d_x2, d_y2): one contact force in finger 1's frame (finger 2
-sees (F_x, -F_y, F_z), :func:`beam.finger2_force`) and each finger's contact location.
+theta = (F_x, F_y, F_z, d_x1, d_y1, d_x2, d_y2): one contact force F in finger 1's frame and
+each finger's contact location. Both fingers' formulas take that F, finger 2's with s = -1
+(the SPEC §6 ruling, :mod:`beam`); finger 2's own-frame force (F_x, -F_y, F_z)
+(:func:`beam.finger2_force`) is what is reported for it and what
+:func:`beam.gripper_strains` takes (:func:`parameters_to_contacts`), never a second flip.
 
 Observability. The forward model (eqs 4.34-4.44, :func:`beam.gripper_strains`) satisfies one
 linear identity for every theta: both fingers' eq. 4.45 give the same F_z,
 
     n . eps = (eps2 - eps1) - (eps6 - eps5) = 0,
 
-so the eight strains carry seven independent numbers and the one redundant equation is the
-consistency of the two holding forces. The weighted least-squares estimate is therefore exact
-in closed form: project the strains onto n . eps = 0 with the gauge covariance Sigma,
+so the eight strains carry at most seven independent numbers and the one redundant equation
+is the consistency of the two holding forces. The weighted least-squares estimate is therefore
+exact in closed form: project the strains onto n . eps = 0 with the gauge covariance Sigma,
 eps' = eps - Sigma n (n . eps) / (n' Sigma n), then solve the seven remaining equations
 exactly (:func:`closed_form_parameters`). The chi^2 of the fit (one degree of freedom) is
 (n . eps)^2 / (n' Sigma n), i.e. the F_z disagreement of the two fingers in units of its
 standard deviation; it is evaluated from the forward model's residual all the same.
+
+Where the seven are not determined (a consequence of the ruling). F_y loads the two fingers'
+front gauges with opposite signs, as a difference of contact heights does, and the side
+gauges' 2 F_y / A with F_x's bending: at F_x = 0 and d_y1 = d_y2 (a proper, centred grasp)
+the Jacobian has rank 6, with the null direction
+d(F_x, F_y, d_y1, d_y2) = (-2 / (A K), 1, -c S / F_z, c S / F_z) (d_x following;
+K = (d_y1 + d_y2 + 2 d14) / S, c = 1/A + d_z/S): F_y is seen there only at second order.
+Elsewhere the side equations have two exact roots (:meth:`ContactSolver.tangential_roots`);
+the face and the tangential prior choose between them.
 
 Residuals and Jacobians come from the forward model only. The model is at most bilinear in
 theta (F_z d_y, F_x d_y, F_z d_x), so central differences through :func:`beam.gripper_strains`
@@ -129,16 +141,17 @@ def closed_form_parameters(
     """Exact solution of eqs 4.34-4.44 for theta from strains that satisfy n . eps = 0.
 
     The algebra is :meth:`ContactSolver.tangential_roots` (derivation there): F_z from
-    eq. 4.45, the lower gauges' m_i = F_z d_yi / S + c F_y, then (F_x, F_y) from the two side
-    gauges, a quadratic in F_x with two real roots that both fit the strains exactly, and
-    d_x1, d_x2 from the 45-degree gauges. The seven unknowns are thus not unique everywhere
-    (the report says they are): the second root is rejected when it puts a contact off the
-    face (``face`` given), otherwise the root with the smaller |F_x| is kept and the result is
-    flagged ambiguous.
+    eq. 4.45, the lower gauges' m1 = F_z d_y1 / S + c F_y and m2 = F_z d_y2 / S - c F_y, then
+    (F_x, F_y) from the two side gauges, a quadratic in F_x with two real roots that both fit
+    the strains exactly, and d_x1, d_x2 from the 45-degree gauges. The seven unknowns are thus
+    not unique everywhere (the report says they are): a root that puts a contact off the face
+    (``face`` given) is rejected; between admissible roots the one with the smaller
+    F_x^2 + F_y^2 is kept (the choice of the tangential prior, :class:`ContactSolver`: both
+    fit exactly) and the result is flagged ambiguous.
 
     Returns theta (..., 7), a flag (...) that is True where the quadratic had no real root
     (the discriminant was clamped to zero; the strains lie outside the model's image) and a
-    flag that is True where both roots were admissible.
+    flag that is True where two distinct roots were admissible.
     NaN where F_z <= 0 (no contact: the locations are not defined).
     """
     eps = np.asarray(consistent_strain, dtype=float)
@@ -148,7 +161,8 @@ def closed_form_parameters(
         front = solver.front_fit(columns, 1.0)
         fz = np.where(front.force_z_n > 0.0, front.force_z_n, np.nan)
         m1, m2 = front.m1, front.m2
-        small, large, clamped = solver.tangential_roots(fz, m1, m2, columns[3], columns[7])
+        small, large, clamped, double = solver.tangential_roots(
+            fz, m1, m2, columns[3], columns[7])
         if face is not None:
             off = [
                 face.distance_outside_y_m(solver.heights_m(fz, m1, m2, root[1])[0])
@@ -158,10 +172,11 @@ def closed_form_parameters(
         else:
             off = [np.zeros_like(fz), np.zeros_like(fz)]
         finite_large = np.isfinite(large[0]) & np.isfinite(large[1])
-        keep_small = (off[0] <= off[1]) | ~finite_large
-        ambiguous = finite_large & (off[0] == off[1]) & ~clamped
-        fx = np.where(keep_small, small[0], large[0])
-        fy = np.where(keep_small, small[1], large[1])
+        take_large = finite_large & (
+            (off[1] < off[0]) | ((off[1] == off[0]) & _smaller_tangential(large, small)))
+        ambiguous = finite_large & (off[0] == off[1]) & ~clamped & ~double
+        fx = np.where(take_large, large[0], small[0])
+        fy = np.where(take_large, large[1], small[1])
         theta = np.stack(solver.parameters(fz, m1, m2, fx, fy, columns[2], columns[6]), axis=-1)
     return theta, clamped, ambiguous
 
@@ -221,16 +236,38 @@ def _arithmetic(sample) -> type[_FloatArithmetic] | type[_ArrayArithmetic]:
 # 2x2 algebra: general matrices as (a11, a12, a21, a22), symmetric ones as (s11, s12, s22) ----
 
 
+def _reciprocal(x):
+    """1 / x for floats and arrays alike, with an exact 0 read as 1e-300.
+
+    A singular 2x2 occurs where the model is degenerate (F_x = 0 and d_y1 = d_y2 under the
+    ruling, :class:`ContactSolver`): the float path must not raise there, and the huge
+    result is read as an unbounded variance (:func:`_stddev`).
+    """
+    return 1.0 / (x + (x == 0.0) * 1e-300)
+
+
+def _stddev(variance, arithmetic):
+    """sqrt(|variance|), inf where it is NaN (inf - inf of an unbounded covariance)."""
+    magnitude = abs(variance)
+    return arithmetic.select(magnitude == magnitude, arithmetic.sqrt(magnitude), math.inf)
+
+
+def _smaller_tangential(first: tuple, second: tuple):
+    """True where F_x^2 + F_y^2 of ``first`` is smaller (NaN or inf in it: False)."""
+    first_sq = first[0] * first[0] + first[1] * first[1]
+    return first_sq < second[0] * second[0] + second[1] * second[1]
+
+
 def _inverse_2x2(a: tuple) -> tuple:
     a11, a12, a21, a22 = a
-    det = a11 * a22 - a12 * a21
-    return a22 / det, -a12 / det, -a21 / det, a11 / det
+    inv_det = _reciprocal(a11 * a22 - a12 * a21)
+    return a22 * inv_det, -a12 * inv_det, -a21 * inv_det, a11 * inv_det
 
 
 def _inverse_symmetric(s: tuple) -> tuple:
     s11, s12, s22 = s
-    det = s11 * s22 - s12 * s12
-    return s22 / det, -s12 / det, s11 / det
+    inv_det = _reciprocal(s11 * s22 - s12 * s12)
+    return s22 * inv_det, -s12 * inv_det, s11 * inv_det
 
 
 def _congruence(a: tuple, s: tuple) -> tuple:
@@ -244,13 +281,6 @@ def _congruence(a: tuple, s: tuple) -> tuple:
     )
 
 
-def _mahalanobis_squared(u: tuple, s: tuple):
-    """u' S^-1 u for a 2-vector u and a symmetric S."""
-    u1, u2 = u
-    s11, s12, s22 = s
-    return (u1 * u1 * s22 - 2.0 * u1 * u2 * s12 + u2 * u2 * s11) / (s11 * s22 - s12 * s12)
-
-
 # Intermediate results of ContactSolver -----------------------------------------------------
 
 
@@ -258,7 +288,8 @@ class FrontFit(NamedTuple):
     """:meth:`ContactSolver.front_fit`: the front gauges after the consistency projection.
 
     ``force_z_n`` F_z (eq. 4.45 of both fingers, inverse-variance mean); ``m1``, ``m2`` the
-    lower gauges after the projection, m_i = F_z d_yi / S + c F_y; ``chi2`` the projection's
+    lower gauges after the projection, m1 = F_z d_y1 / S + c F_y, m2 = F_z d_y2 / S - c F_y
+    (:class:`ContactSolver`); ``chi2`` the projection's
     chi^2 (1 dof); ``finger_force_z_n`` each finger's own eq. 4.45 before the projection.
     """
 
@@ -270,29 +301,23 @@ class FrontFit(NamedTuple):
 
 
 class _SideQuadratic(NamedTuple):
-    """a2' F_x^2 + a1' F_x - t = 0 from the side gauges (:meth:`ContactSolver.tangential_roots`)."""
+    """w2 F_x^2 + w1 F_x - s = 0 from the side gauges (:meth:`ContactSolver.tangential_roots`)."""
 
-    spread: object  # a1 - a2
-    total: object  # s = eps4 + eps8
+    reach: object  # a1 + a2 = (d_y1 + d_y2 + 2 d14) / S
     difference: object  # t = eps4 - eps8
-    quad: object  # a2'
-    lin: object  # a1'
-    root: object  # sqrt(discriminant), the discriminant clamped at 0
-    clamped: object  # the discriminant was < 0 (no real root)
+    small_fx: object  # the root of smaller |F_x|
+    large_fx: object  # the other root
+    clamped: object  # the discriminant was < 0 (no real root): both are the vertex -w1 / (2 w2)
+    double: object  # the two roots coincide (to rounding)
     rho: float  # 1 / A
 
-    def small_fx(self):
-        """The physical root, 2 t / (a1' + sqrt(a1'^2 + 4 a2' t)) (no cancellation)."""
-        return 2.0 * self.difference / (self.lin + self.root)
-
-    def large_fx(self):
-        """The other root, -(a1' + sqrt(...)) / (2 a2'); inf where a2' = 0 (arrays)."""
-        with np.errstate(divide='ignore', invalid='ignore'):
-            return np.where(self.quad != 0.0, -(self.lin + self.root) / (2.0 * self.quad), np.inf)
-
     def fy(self, fx):
-        """F_y = A (s - F_x (a1 - a2)) / 2 for a root F_x."""
-        return 0.5 * (self.total - fx * self.spread) / self.rho
+        """F_y = A (t - F_x (a1 + a2)) / 2 for a root F_x."""
+        return 0.5 * (self.difference - fx * self.reach) / self.rho
+
+    def roots(self) -> tuple[tuple, tuple]:
+        """(F_x, F_y) of the small root and of the large one."""
+        return (self.small_fx, self.fy(self.small_fx)), (self.large_fx, self.fy(self.large_fx))
 
 
 class _SideLinearisation(NamedTuple):
@@ -316,10 +341,11 @@ class _Tangential(NamedTuple):
 class _SideGauges:
     """The side gauges' equations in (F_x, F_y) for one front fit (or a batch of them):
 
-        g4 =  F_x (a1 - beta F_y) + rho F_y,   g8 = -F_x (a2 - beta F_y) + rho F_y,
+        g4 =  F_x (a1 - beta F_y) + rho F_y,   g8 = -F_x (a2 + beta F_y) - rho F_y,
 
     with a_i = m_i / F_z + d14 / S, beta = c / F_z, rho = 1 / A: the side-gauge rows of
-    eqs 4.34-4.44 (SPEC §6) written in m_i (:class:`ContactSolver`).
+    eqs 4.34-4.44 (SPEC §6, s = -1 on finger 2 with the same F) written in m_i
+    (:class:`ContactSolver`).
     """
 
     __slots__ = ('eps', 'a', 'm', 'beta', 'rho', 'c', 'inv_fz', 'front_cov', 'variance')
@@ -335,18 +361,22 @@ class _SideGauges:
     def at(self, fx, fy) -> _SideLinearisation:
         """Residual, Jacobian J and noise M = V + K C_f K' at (F_x, F_y).
 
-        K = d(g4, g8) / d(F_z, m1, m2) carries the front fit's covariance C_f into the side
-        equations; V = diag(var eps4, var eps8).
+        J = [[a1 - beta F_y, rho - beta F_x], [-(a2 + beta F_y), -(rho + beta F_x)]], with
+        det J = -(rho (d_y1 - d_y2) / S + beta F_x (a1 + a2)): singular at F_x = 0 and
+        d_y1 = d_y2. K = d(g4, g8) / d(F_z, m1, m2), rows
+        (-F_x (m1 - c F_y) / F_z^2, F_x / F_z, 0) and (F_x (m2 + c F_y) / F_z^2, 0, -F_x / F_z),
+        carries the front fit's covariance C_f into the side equations;
+        V = diag(var eps4, var eps8).
         """
         (e4, e8), (a1, a2), (m1, m2) = self.eps, self.a, self.m
         beta, rho, c, inv_fz = self.beta, self.rho, self.c, self.inv_fz
         czz, cz1, cz2, c11, c12, c22 = self.front_cov
         r4 = e4 - (fx * (a1 - beta * fy) + rho * fy)
-        r8 = e8 - (-fx * (a2 - beta * fy) + rho * fy)
+        r8 = e8 + (fx * (a2 + beta * fy) + rho * fy)
         j11, j12 = a1 - beta * fy, rho - beta * fx
-        j21, j22 = beta * fy - a2, rho + beta * fx
+        j21, j22 = -(a2 + beta * fy), -(rho + beta * fx)
         k4z, k41 = -fx * (m1 - c * fy) * inv_fz * inv_fz, fx * inv_fz  # K, row g4 (no m2)
-        k8z, k82 = fx * (m2 - c * fy) * inv_fz * inv_fz, -fx * inv_fz  # K, row g8 (no m1)
+        k8z, k82 = fx * (m2 + c * fy) * inv_fz * inv_fz, -fx * inv_fz  # K, row g8 (no m1)
         kc4 = (k4z * czz + k41 * cz1, k4z * cz1 + k41 * c11, k4z * cz2 + k41 * c12)
         kc8 = (k8z * czz + k82 * cz2, k8z * cz1 + k82 * c12, k8z * cz2 + k82 * c22)
         m44 = self.variance[0] + kc4[0] * k4z + kc4[1] * k41
@@ -355,15 +385,22 @@ class _SideGauges:
         return _SideLinearisation((r4, r8), (j11, j12, j21, j22), (m44, m48, m88), (kc4, kc8))
 
 
-def _significance(force_n: tuple, at: _SideLinearisation, sqrt):
-    """Mahalanobis distance of the ML F_t from 0: sqrt(F_t' C^-1 F_t), C = J^-1 M J^-T.
+def _significance(side: _SideGauges, sqrt):
+    """How far the side gauges are from what F_t = 0 predicts (zero), 2 dof:
 
-    Evaluated as u' M^-1 u with u = J F_t; 2 dof.
+        sqrt(eps4^2 / var eps4 + eps8^2 / var eps8).
+
+    The likelihood-ratio statistic of F_t = 0 against the ML estimate, which fits the side
+    gauges exactly (the front fit is the same under both, and at F_t = 0 it does not enter
+    the side equations, K = 0; where the quadratic had no real root this slightly overstates
+    it). To first order it is the ML F_t's Mahalanobis distance from zero, sqrt(F_t' C^-1 F_t);
+    unlike that it does not inherit the ML's poor conditioning near F_x = 0, d_y1 = d_y2, where
+    F_y is not observed at first order and a noise-driven ML F_t along the weak direction
+    would be taken for a tilt.
     """
-    fx, fy = force_n
-    j11, j12, j21, j22 = at.jacobian
-    d2 = _mahalanobis_squared((j11 * fx + j12 * fy, j21 * fx + j22 * fy), at.noise)
-    return sqrt(0.5 * (d2 + abs(d2)))  # clamps a rounding-negative d2 at 0
+    e4, e8 = side.eps
+    v4, v8 = side.variance
+    return sqrt(e4 * e4 / v4 + e8 * e8 / v8)
 
 
 def _cross_covariance(tangential: _Tangential) -> tuple[tuple, tuple]:
@@ -402,7 +439,7 @@ class ContactSolution:
     tangential force is significant, the MAP estimate under the tangential prior otherwise;
     ``stddev`` its posterior standard deviations. ``ml_tangential_n`` = (F_x, F_y) of the ML
     estimate and ``ml_tangential_covariance`` = (var F_x, cov, var F_y) of it;
-    ``significance`` = sqrt(F_t' C^-1 F_t) of the ML tangential force (2 dof);
+    ``significance`` the side gauges' distance from F_t = 0 (:func:`_significance`, 2 dof);
     ``chi2`` the ML fit's chi^2 (1 dof: the two holding forces' disagreement).
     """
 
@@ -419,29 +456,38 @@ class ContactSolution:
 class ContactSolver:
     """Closed-form ML and MAP inverse of eqs 4.34-4.44, both fingers touching (SPEC §6).
 
-    Reparametrisation. With c = 1/A + d_z/S, q = 1/Q + d_z/T and m_i = F_z d_yi / S + c F_y
-    (s F_y is the same on both fingers), the eight strains read
+    Reparametrisation. Both fingers' formulas take the same F = (F_x, F_y, F_z), finger 2's
+    with s = -1 (the SPEC §6 ruling, :mod:`beam`). With c = 1/A + d_z/S, q = 1/Q + d_z/T,
+    m1 = F_z d_y1 / S + c F_y and m2 = F_z d_y2 / S - c F_y (s c F_y: opposite on the two
+    fingers), the eight strains read
 
         front:  eps1 = m1, eps2 = m1 + F_z d12 / S, eps5 = m2, eps6 = m2 + F_z d12 / S
-        side:   eps4 =  F_x (m1 / F_z + d14 / S - c F_y / F_z) + F_y / A
-                eps8 = -F_x (m2 / F_z + d14 / S - c F_y / F_z) + F_y / A
+        side:   eps4 =   F_x (m1 / F_z + d14 / S - c F_y / F_z) + F_y / A
+                eps8 = -[F_x (m2 / F_z + d14 / S + c F_y / F_z) + F_y / A]
         45 deg: eps3 = (m1 + F_z d13 / S - q F_x - F_z d_x1 / T) / 2
                 eps7 = (m2 + F_z d13 / S + q F_x + F_z d_x2 / T) / 2
 
-    so (F_z, m1, m2) are a linear weighted fit of the four front gauges (eq. 4.45 on both
+    (eps7 = [F_z (d_y2 + d13) / S - c F_y + q F_x + F_z d_x2 / T] / 2, the -c F_y taken into
+    m2), so (F_z, m1, m2) are a linear weighted fit of the four front gauges (eq. 4.45 on both
     fingers, combined by inverse variance), (F_x, F_y) follow from the two side gauges given
-    them, d_x1, d_x2 from the 45-degree gauges, and d_yi = S (m_i - c F_y) / F_z. That last
-    relation is the weakness of the inverse: F_y reaches the gauges only through the side
-    gauges' axial term 2 F_y / A, and any error in F_y moves both d_y by S c / F_z (27 mm N / F_z).
+    them, d_x1, d_x2 from the 45-degree gauges, and d_y1 = S (m1 - c F_y) / F_z,
+    d_y2 = S (m2 + c F_y) / F_z. Those last relations are the weakness of the inverse: a
+    wrong F_y moves the two d_y apart by 2 S c / F_z per newton (54 mm N / F_z), and the side
+    gauges see F_y only as 2 F_y / A in eps4 - eps8, next to F_x's bending there, while
+    eps4 + eps8 = F_x (d_y1 - d_y2) / S. At F_x = 0, d_y1 = d_y2 (a centred proper grasp)
+    F_y is not observed at first order (the module docstring); near there the ML estimate
+    is poorly conditioned and the MAP one carries the prior's information on F_y.
 
-    Estimates. ML: the side equations solved exactly (the small root of a quadratic, see
-    :meth:`tangential_roots`). MAP: the side equations fitted under a gaussian prior
-    F_x, F_y ~ N(0, ``tangential_prior_sigma_n``^2) (proper grasps dominate; inf = no prior)
-    by Gauss-Newton from F_t = 0, weighted by the side gauges' noise plus the front fit's
-    uncertainty propagated through them. Decision: the ML tangential force is *significant*
-    when its Mahalanobis distance from zero exceeds ``significance_k``; then the ML estimate
-    is reported (the prior would bias it), otherwise the MAP one (best conditioned: it borrows
-    the prior's information on F_y, and so on d_y).
+    Estimates. ML: the side equations solved exactly (of the two roots of a quadratic, see
+    :meth:`tangential_roots`, the one with the smaller |F_t|). MAP: the side equations
+    fitted under a gaussian prior F_x, F_y ~ N(0, ``tangential_prior_sigma_n``^2) (proper
+    grasps dominate; inf = no prior) by Gauss-Newton from F_t = 0, weighted by the side
+    gauges' noise plus the front fit's uncertainty propagated through them (no prior: the
+    MAP is the ML). Decision: the tangential force is *significant* when the side gauges'
+    Mahalanobis distance from what F_t = 0 predicts exceeds ``significance_k``
+    (:func:`_significance`); then the ML estimate is reported (the prior would bias it),
+    otherwise the MAP one (best conditioned: it borrows the prior's information on F_y, and
+    so on d_y).
 
     Covariances are linear propagation through the closed forms (posterior H^-1 for the MAP
     tangential part), checked against (J' W J + P)^-1 of the forward model in the tests. All
@@ -511,38 +557,57 @@ class ContactSolver:
         chi2 = mismatch * mismatch / (self.mismatch_variance * scale)
         return FrontFit(fz, m1, m2, chi2, (f1, f2))
 
-    def _side_quadratic(self, fz, m1, m2, e4, e8, sqrt) -> _SideQuadratic:
+    def _side_quadratic(self, fz, m1, m2, e4, e8, arithmetic) -> _SideQuadratic:
         """The side gauges as a quadratic in F_x given (F_z, m1, m2) (:meth:`tangential_roots`)."""
         a1 = m1 / fz + self.h
         a2 = m2 / fz + self.h
         beta_a = self.c / (fz * self.rho)
         total, difference = e4 + e8, e4 - e8
-        quad = beta_a * (a1 - a2)
-        lin = a1 + a2 - beta_a * total
-        disc = lin * lin + 4.0 * quad * difference
-        root = sqrt(0.5 * (disc + abs(disc)))
-        return _SideQuadratic(a1 - a2, total, difference, quad, lin, root, disc < 0.0, self.rho)
+        reach = a1 + a2
+        quad = beta_a * reach
+        lin = a1 - a2 - beta_a * difference
+        disc = lin * lin + 4.0 * quad * total
+        clamped = disc < 0.0
+        root = arithmetic.sqrt(0.5 * (disc + abs(disc)))
+        far = lin + root * (2.0 * (lin >= 0.0) - 1.0)  # |far| = |l| + sqrt(disc): no cancellation
+        vertex = -lin * _reciprocal(2.0 * quad)
+        small = arithmetic.select(clamped, vertex, 2.0 * total * _reciprocal(far))
+        large = arithmetic.select(clamped, vertex, -far * _reciprocal(2.0 * quad))
+        double = disc <= 1e-12 * (lin * lin + abs(4.0 * quad * total))
+        return _SideQuadratic(reach, difference, small, large, clamped, double, self.rho)
 
     def tangential_roots(self, fz, m1, m2, e4, e8):
         """Both exact solutions (F_x, F_y) of the side gauges given (F_z, m1, m2) (arrays).
 
-        With a_i = m_i / F_z + d14 / S, beta = c / F_z, s = eps4 + eps8, t = eps4 - eps8:
-        F_y = A (s - F_x (a1 - a2)) / 2 and a2' F_x^2 + a1' F_x - t = 0 with
-        a2' = beta A (a1 - a2), a1' = a1 + a2 - beta A s. The small root
-        F_x = 2 t / (a1' + sqrt(a1'^2 + 4 a2' t)) is the physical one for contacts on the face
-        (the other comes with |F_y| of the order of F_z and d_y far off the face).
-        Returns (small root, large root, clamped): clamped where the discriminant was < 0.
+        With a_i = m_i / F_z + d14 / S, beta = c / F_z, rho = 1 / A, s = eps4 + eps8 and
+        t = eps4 - eps8, the side rows of the class docstring read
+
+            s = F_x (a1 - a2) - 2 beta F_x F_y,   t = F_x (a1 + a2) + 2 rho F_y
+
+        (a1 + a2 = (d_y1 + d_y2 + 2 d14) / S whatever F_y). So F_y = A (t - F_x (a1 + a2)) / 2
+        and w2 F_x^2 + w1 F_x - s = 0 with w2 = beta A (a1 + a2), w1 = a1 - a2 - beta A t.
+        At the true contact w1 = (d_y1 - d_y2) / S - w2 F_x, and the two roots are the true F_x
+        and F_x' = -(d_y1 - d_y2) / (S w2): the other exact solution has the contact height
+        difference and F_x traded, (d_y1 - d_y2)' = -S w2 F_x, with
+        F_y' = F_y + A (a1 + a2) F_x / 2 + F_z (d_y1 - d_y2) / (2 c S). Neither is the
+        physical one everywhere (a proper grasp with unequal heights has F_x' small and
+        F_y' = F_z (d_y1 - d_y2) / (2 c S)); the caller chooses. They coincide where
+        d_y1 - d_y2 = -S w2 F_x, F_x = 0 with equal heights included. Computed without
+        cancellation: small F_x = 2 s / (w1 + sgn(w1) sqrt(w1^2 + 4 w2 s)), large
+        F_x = -(w1 + sgn(w1) sqrt(...)) / (2 w2).
+
+        Returns (small root, large root, clamped, double): clamped where the discriminant was
+        < 0 (both roots are then the vertex -w1 / (2 w2)), double where the roots coincide.
         """
-        quadratic = self._side_quadratic(fz, m1, m2, e4, e8, np.sqrt)
-        small, large = quadratic.small_fx(), quadratic.large_fx()
-        with np.errstate(invalid='ignore'):
-            return ((small, quadratic.fy(small)), (large, quadratic.fy(large)),
-                    quadratic.clamped)
+        with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
+            quadratic = self._side_quadratic(fz, m1, m2, e4, e8, _ArrayArithmetic)
+            small, large = quadratic.roots()
+        return small, large, quadratic.clamped, quadratic.double
 
     def heights_m(self, fz, m1, m2, fy):
-        """d_y1, d_y2 = S (m_i - c F_y) / F_z."""
+        """d_y1 = S (m1 - c F_y) / F_z, d_y2 = S (m2 + c F_y) / F_z."""
         scale = self.sections.bending_n_m / fz
-        return scale * (m1 - self.c * fy), scale * (m2 - self.c * fy)
+        return scale * (m1 - self.c * fy), scale * (m2 + self.c * fy)
 
     def parameters(self, fz, m1, m2, fx, fy, e3, e7):
         """theta from the reduced unknowns and the 45-degree gauges (see the class docstring)."""
@@ -565,26 +630,38 @@ class ContactSolver:
         (:meth:`_ml_tangential`, :func:`_significance`); the MAP one under the prior
         (:meth:`_map_tangential`); the choice between them; d_x, d_y from the closed forms
         (:meth:`parameters`) and all standard deviations (:meth:`_location_variances`).
+        Where the ML's Jacobian is singular (a double root, or the vertex of a quadratic with
+        no real root) its covariance is unbounded: inf standard deviations.
         """
         eps = np.moveaxis(eps, -1, 0) if isinstance(eps, np.ndarray) else eps
         arithmetic = _arithmetic(eps[0])
+        if arithmetic is _ArrayArithmetic:  # floats overflow to inf silently; arrays warn
+            with np.errstate(over='ignore', invalid='ignore', divide='ignore'):
+                return self._solve(eps, scale, map_iterations, arithmetic)
+        return self._solve(eps, scale, map_iterations, arithmetic)
+
+    def _solve(self, eps, scale, map_iterations: int, arithmetic) -> ContactSolution:
+        """:meth:`solve` on gauge-indexed strains with the arithmetic chosen."""
         front = self.front_fit(eps, scale)
         front_cov = tuple(x * scale for x in self._front_upper)
         variance = [v * scale for v in self.variance]
         side = _SideGauges(self, front, front_cov, (eps[3], eps[7]), (variance[3], variance[7]))
-        ml, ml_at, clamped = self._ml_tangential(front, side, eps, arithmetic.sqrt)
-        significance = _significance(ml.force_n, ml_at, arithmetic.sqrt)
+        ml, _, clamped = self._ml_tangential(front, side, eps, arithmetic)
+        significance = _significance(side, arithmetic.sqrt)
         significant = significance > self.significance_k
-        estimate = arithmetic.select(
-            significant, ml, self._map_tangential(side, front.force_z_n, map_iterations)
-        )
+        if self.prior_precision == 0.0:  # no prior: the MAP is the ML
+            estimate = ml
+        else:
+            estimate = arithmetic.select(
+                significant, ml, self._map_tangential(side, front.force_z_n, map_iterations)
+            )
         theta = self.parameters(
             front.force_z_n, front.m1, front.m2, *estimate.force_n, eps[2], eps[6]
         )
         variances = self._location_variances(front, front_cov, estimate, theta,
                                              (variance[2], variance[6]))
         cxx, _, cyy = estimate.covariance
-        stddev = tuple(arithmetic.sqrt(abs(v)) for v in (cxx, cyy, front_cov[0], *variances))
+        stddev = tuple(_stddev(v, arithmetic) for v in (cxx, cyy, front_cov[0], *variances))
         return ContactSolution(
             theta=theta,
             stddev=arithmetic.shaped(stddev, front.force_z_n),
@@ -596,15 +673,17 @@ class ContactSolver:
             no_real_root=clamped,
         )
 
-    def _ml_tangential(self, front: FrontFit, side: _SideGauges, eps, sqrt):
-        """ML (F_x, F_y): the side equations solved exactly (small root), C = J^-1 M J^-T.
+    def _ml_tangential(self, front: FrontFit, side: _SideGauges, eps, arithmetic):
+        """ML (F_x, F_y): the side equations solved exactly, C = J^-1 M J^-T.
 
-        Returns the estimate, the side equations linearised there, and the no-real-root flag.
+        Of the two exact roots (:meth:`tangential_roots`) the one with the smaller
+        F_x^2 + F_y^2, the tangential prior's choice between equal likelihoods. Returns the
+        estimate, the side equations linearised there, and the no-real-root flag.
         """
         fz, m1, m2 = front.force_z_n, front.m1, front.m2
-        quadratic = self._side_quadratic(fz, m1, m2, eps[3], eps[7], sqrt)
-        fx = quadratic.small_fx()
-        fy = quadratic.fy(fx)
+        quadratic = self._side_quadratic(fz, m1, m2, eps[3], eps[7], arithmetic)
+        small, large = quadratic.roots()
+        fx, fy = arithmetic.select(_smaller_tangential(large, small), large, small)
         at = side.at(fx, fy)
         gain = _inverse_2x2(at.jacobian)
         estimate = _Tangential((fx, fy), _congruence(gain, at.noise), gain, at.front_coupling)
@@ -642,16 +721,16 @@ class ContactSolver:
         h22 = a21 * j12 + a22 * j22 + p
         g1 = a11 * r4 + a12 * r8 - p * fx  # A r - p F_t
         g2 = a21 * r4 + a22 * r8 - p * fy
-        h_det = h11 * h22 - h12 * h12
-        fx = fx + (h22 * g1 - h12 * g2) / h_det
-        fy = fy + (h11 * g2 - h12 * g1) / h_det
+        inv_det = _reciprocal(h11 * h22 - h12 * h12)  # H singular: no prior, degenerate point
+        fx = fx + (h22 * g1 - h12 * g2) * inv_det
+        fy = fy + (h11 * g2 - h12 * g1) * inv_det
         return (a11, a12, a21, a22), (h11, h12, h22), (fx, fy)
 
     def _location_variances(self, front: FrontFit, front_cov, estimate: _Tangential, theta,
                             var37) -> tuple:
         """var d_x1, d_y1, d_x2, d_y2 by linear propagation through the closed forms:
 
-            d_yi = S (m_i - c F_y) / F_z                          over (F_z, m_i, F_y)
+            d_y1 = S (m1 - c F_y) / F_z, d_y2 = S (m2 + c F_y) / F_z over (F_z, m_i, F_y)
             d_x1 = T (m1 + F_z d13 / S - q F_x - 2 eps3) / F_z    over (F_z, m1, F_x; eps3)
             d_x2 = T (2 eps7 - m2 - F_z d13 / S - q F_x) / F_z    over (F_z, m2, F_x; eps7)
 
@@ -673,7 +752,7 @@ class ContactSolver:
             _propagate((-dy1 * inv_fz, s_fz, gy), (czz, c11, cyy), (cz1, cross_y[0], cross_y[1])),
             _propagate(((-dx2 - offset) * inv_fz, -t_fz, gx), (czz, c22, cxx),
                        (cz2, cross_x[0], cross_x[2]), g3 * g3 * var37[1]),
-            _propagate((-dy2 * inv_fz, s_fz, gy), (czz, c22, cyy), (cz2, cross_y[0], cross_y[2])),
+            _propagate((-dy2 * inv_fz, s_fz, -gy), (czz, c22, cyy), (cz2, cross_y[0], cross_y[2])),
         )
 
 

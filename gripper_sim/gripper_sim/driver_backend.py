@@ -13,7 +13,9 @@ from __future__ import annotations
 from gripper_description.description import ParameterSpec
 from gripper_driver.backend import Backend, BackendError, LinkState, TruthSnapshot
 from gripper_driver.calibration import RawSample
+from gripper_sim.gauges import GaugeUnit
 from gripper_sim.scenario import list_scenarios, load_scenario
+from gripper_sim.sensors import SensorConfig
 from gripper_sim.simulator import Simulator
 
 # Longest gap simulated in one poll: after a longer stall of the process, the simulator jumps
@@ -29,6 +31,9 @@ class SimBackend(Backend):
                       'or a YAML file'),
         ParameterSpec('sim.seed', 0, 'random seed of the sensor noise', 0, 2 ** 31 - 1),
         ParameterSpec('sim.ideal', False, 'ideal plant: no friction, no backlash'),
+        ParameterSpec('sim.unit', -1, 'simulated unit: its gauges\' imperfections (zero '
+                      'offsets, placement, gauge factors, ...) are drawn from this number; '
+                      '-1: the exact gauge model of SPEC §6', -1, 2 ** 31 - 1),
         ParameterSpec('sim.initial_opening_m', -1.0, 'opening at start, m (negative: the '
                       'scenario\'s)', -1.0, 0.2),
         ParameterSpec('sim.watchdog_s', 0.25, 'the simulated board zeroes the motor this long '
@@ -50,8 +55,11 @@ class SimBackend(Backend):
         except (OSError, ValueError, KeyError) as error:
             raise BackendError(f'sim.scenario {name!r}: {error}; built-in scenarios: '
                                f'{list_scenarios()}') from error
-        self.simulator = Simulator(self.description, scenario, seed=self.parameters['sim.seed'],
-                                   ideal=self.parameters['sim.ideal'])
+        self.simulator = Simulator(
+            self.description, scenario, seed=self.parameters['sim.seed'],
+            ideal=self.parameters['sim.ideal'],
+            gauges=GaugeUnit.numbered(self.description.beam, self.parameters['sim.unit']),
+            sensor_config=SensorConfig.report_era() if self.parameters['sim.unit'] >= 0 else None)
         initial = self.parameters['sim.initial_opening_m']
         if initial >= 0.0:
             self.simulator.reset(initial)

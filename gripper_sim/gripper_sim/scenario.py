@@ -19,7 +19,8 @@ Finger 1 touches first when c < 0 (at x = w - 2c), finger 2 when c > 0 (at x = w
 
 Tangential forces of a tilted or pulled object, in finger 1's frame: (F_x, F_y) =
 ``tangential_force_n`` + ``tangential_per_normal`` * F_z on each finger in contact; finger 2
-sees (F_x, -F_y, F_z) (SPEC §6, :func:`gripper_estimation.beam.finger2_force`). Contact
+sees (F_x, -F_y, F_z) in its own frame (SPEC §6: the tangential loads on the object
+cancel). Contact
 points are given as offsets (d_x, d_y - d_y,centre) from the face centre, so a scenario does
 not restate the finger geometry (description.beam.face_centre_y_m).
 """
@@ -33,7 +34,6 @@ import numpy as np
 import yaml
 
 from gripper_description.description import BeamParams
-from gripper_estimation.beam import finger2_force
 
 SCENARIO_DIR = pathlib.Path(__file__).resolve().parent / 'scenarios'
 DEFAULT_SCENARIO = 'centred'
@@ -152,7 +152,7 @@ class FingerContacts:
 
     in_contact: tuple[bool, bool]
     force_n: np.ndarray      # (2, 3): (F_x, F_y, F_z) per finger, own frame
-    location_m: np.ndarray   # (2, 2): (d_x, d_y) per finger, beam convention of beam.py
+    location_m: np.ndarray   # (2, 2): (d_x, d_y) per finger, d_y from its lower front gauge
 
 
 class Contact:
@@ -207,6 +207,6 @@ class Contact:
             if normal > 0.0:
                 fx, fy = tangential + per_normal * normal
                 forces[finger] = (fx, fy, normal)
-        forces[1] = finger2_force(forces[1])
+        forces[1, 1] = -forces[1, 1]      # finger 2's own frame: (F_x, -F_y, F_z)
         return FingerContacts(in_contact=(normals[0] > 0.0, normals[1] > 0.0),
                               force_n=forces, location_m=self.location_m.copy())

@@ -17,8 +17,8 @@ import numpy as np
 
 from gripper_description.description import GripperDescription
 from gripper_driver.calibration import RawSample
-from gripper_estimation.beam import BeamSections, gripper_strains
 from gripper_sim.faults import FaultInjector, Faults
+from gripper_sim.gauges import GaugeUnit
 from gripper_sim.plant import Plant, PlantConfig
 from gripper_sim.scenario import Contact, Scenario, load_scenario
 from gripper_sim.sensors import SensorConfig, Sensors
@@ -42,8 +42,8 @@ class GroundTruth:
     motor_force_n: float
     in_contact: tuple[bool, bool]
     force_n: np.ndarray        # (2, 3) (F_x, F_y, F_z) in each finger's own frame
-    location_m: np.ndarray     # (2, 2) (d_x, d_y), beam convention of beam.py
-    strain: np.ndarray         # (8,) noiseless strains of gauges 1-8
+    location_m: np.ndarray     # (2, 2) (d_x, d_y), d_y from each finger's lower front gauge
+    strain: np.ndarray         # (8,) noiseless strains of gauges 1-8 (the unit's, offsets in)
     object_centre_m: float | None
     overvoltage_count: int     # advance() calls whose |voltage| exceeded motor.max_voltage_v
     peak_voltage_v: float      # largest |voltage| applied since reset()
@@ -60,11 +60,13 @@ class Simulator:
     def __init__(self, description: GripperDescription, scenario: Scenario | None = None, *,
                  seed: int = 0, step_s: float = DEFAULT_STEP_S, ideal: bool = False,
                  plant_config: PlantConfig | None = None,
-                 sensor_config: SensorConfig | None = None) -> None:
+                 sensor_config: SensorConfig | None = None,
+                 gauges: GaugeUnit | None = None) -> None:
         if ideal and plant_config is not None:
             raise ValueError('give either ideal=True or a plant_config, not both')
         self.description = description
-        self.sections = BeamSections.from_params(description.beam)
+        # The gauges the world has: the exact model (SPEC §6) unless a unit is given.
+        self.gauges = gauges if gauges is not None else GaugeUnit.exact(description.beam)
         self.seed = seed
         self.scenario = scenario if scenario is not None else load_scenario()
         self.plant = Plant(description, PlantConfig.ideal() if ideal else plant_config,
@@ -162,11 +164,11 @@ class Simulator:
             contacts = contact.contacts(opening_m)
             in_contact, force, location = contacts.in_contact, contacts.force_n, contacts.location_m
         self._cache_key = key
-        self._cache = (in_contact, force, location, gripper_strains(self.sections, force, location))
+        self._cache = (in_contact, force, location, self.gauges.strains(force, location))
         return self._cache
 
     def strain(self) -> np.ndarray:
-        """Noiseless strains of gauges 1-8 now (beam.gripper_strains, eqs 4.34-4.44)."""
+        """Noiseless strains of gauges 1-8 now (:mod:`gripper_sim.gauges`, eqs 4.34-4.44)."""
         return self._contacts()[3].copy()
 
     def sample(self, stamp_s: float | None = None) -> RawSample:
@@ -176,7 +178,8 @@ class Simulator:
         counts, codes = self.sensors.read(
             time_s, self.plant.state.opening_m, self._contacts()[3],
             extra_strain_noise=faults.burst_strain_noise,
-            extra_potentiometer_noise_counts=faults.burst_potentiometer_noise_counts)
+            extra_potentiometer_noise_counts=faults.burst_potentiometer_noise_counts,
+            temperature_coefficient_per_k=self.gauges.temperature_coefficient_per_k)
         self._sequence += 1
         raw = RawSample(sequence=self._sequence, stamp_s=time_s if stamp_s is None else stamp_s,
                         potentiometer_counts=counts, strain_codes=codes,

@@ -25,7 +25,9 @@ import tty
 from gripper_description.description import GripperDescription
 from gripper_driver.protocol import Command, FrameParser, encode_sample
 from gripper_sim.device_faults import LinkFaults, apply_command
+from gripper_sim.gauges import GaugeUnit
 from gripper_sim.scenario import load_scenario
+from gripper_sim.sensors import SensorConfig
 from gripper_sim.simulator import Simulator
 
 
@@ -187,6 +189,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument('--rate-hz', type=float, default=500.0, help='sample rate (500)')
     parser.add_argument('--seed', type=int, default=0, help='random seed of the sensor noise')
     parser.add_argument('--ideal', action='store_true', help='no friction, no backlash')
+    parser.add_argument('--unit', type=int, default=-1,
+                        help='simulated unit: its gauges\' imperfections are drawn from this '
+                             'number (default -1: the exact gauge model of SPEC §6)')
     parser.add_argument('--initial-opening', type=float, help='opening at start, m')
     parser.add_argument('--watchdog-s', type=float, default=0.25,
                         help='zero the voltage if no command arrives for this long, as the '
@@ -200,8 +205,10 @@ def main(argv: list[str] | None = None) -> None:
         scenario = load_scenario(args.scenario)
     except ValueError as error:
         parser.error(str(error))
-    simulator = Simulator(GripperDescription.default(), scenario, seed=args.seed,
-                          ideal=args.ideal)
+    description = GripperDescription.default()
+    simulator = Simulator(description, scenario, seed=args.seed, ideal=args.ideal,
+                          gauges=GaugeUnit.numbered(description.beam, args.unit),
+                          sensor_config=SensorConfig.report_era() if args.unit >= 0 else None)
     if args.initial_opening is not None:
         simulator.reset(args.initial_opening)
     pty = PseudoTerminal(args.link)

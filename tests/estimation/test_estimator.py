@@ -19,10 +19,11 @@ def strains(
     return gripper_strains(sections, forces, [loc1, loc2])
 
 
-def run(estimator, strain, rng, count=30, start_s=0.0, noise=SIGMA):
+def run(estimator, strain, rng, count=30, start_s=0.0, noise=SIGMA, opening_m=0.04):
     result = None
     for k in range(count):
-        result = estimator.update(start_s + 0.002 * k, strain + rng.normal(0.0, noise, 8), 0.04)
+        result = estimator.update(start_s + 0.002 * k, strain + rng.normal(0.0, noise, 8),
+                                  opening_m)
     return result
 
 
@@ -68,7 +69,7 @@ def test_one_finger_is_marked_assumed(sections, rng):
 def test_no_contact_and_tare(sections, rng):
     estimator = ContactEstimator()
     offset = np.array([1.0, 1.2, -1.0, 2.0, -2.0, -2.1, 0.5, 1.0]) * 1e-6  # untared offsets
-    result = run(estimator, offset, rng, count=250)
+    result = run(estimator, offset, rng, count=250, opening_m=0.06)  # open: free by the opening
     assert result.grasp == GraspClass.NO_CONTACT
     ok, message = estimator.tare()
     assert ok, message
@@ -135,8 +136,9 @@ def test_drift_tracked_out_of_contact(sections, rng):
         tare=TareConfig(drift_time_constant_s=0.5, drift_max_rate_per_s=1e-5, holdoff_s=0.1)
     )
     estimator = ContactEstimator(config)
+    run(estimator, np.zeros(8), rng, count=600, opening_m=0.06)  # the start-up zero, open
     drift = np.full(8, 3e-7)
-    run(estimator, drift, rng, count=1500)
+    run(estimator, drift, rng, count=1500, start_s=1.2)  # then only the reference says free
     np.testing.assert_allclose(estimator.diagnostics().drift, drift, atol=1e-7)
 
 

@@ -15,35 +15,76 @@ from gripper_estimation.single_finger import decoupled_estimates, single_finger_
 from gripper_estimation.train import sample_contacts
 
 CASES = [
-    # (F_x, F_y, F_z), finger 1 (d_x, d_y), finger 2 (d_x, d_y)
-    ((0.0, 0.0, 10.0), (0.0, 0.025), (0.0, 0.025)),
+    # (F_x, F_y, F_z) in finger 1's frame, finger 1 (d_x, d_y), finger 2 (d_x, d_y)
+    ((0.0, 0.0, 10.0), (0.0, 0.025), (0.0, 0.025)),  # the degenerate point (F_x = 0, equal d_y)
     ((0.0, 0.0, 1.0), (0.004, 0.012), (-0.005, 0.038)),
     ((2.0, 0.0, 15.0), (0.001, 0.030), (-0.002, 0.020)),
-    ((0.0, 2.0, 15.0), (0.0, 0.025), (0.003, 0.028)),
+    ((0.5, 2.0, 15.0), (0.0, 0.025), (0.003, 0.028)),
     ((-1.5, 1.0, 25.0), (-0.006, 0.011), (0.006, 0.039)),
     ((3.0, -2.5, 5.0), (0.002, 0.035), (0.001, 0.015)),
     ((0.5, 0.5, 2.0), (-0.003, 0.020), (0.0, 0.030)),
+    # tilted: F_x and F_y both present
+    ((1.0, 2.0, 10.0), (0.0, 0.025), (0.0, 0.025)),
+    ((0.3, -1.0, 8.0), (0.002, 0.020), (-0.001, 0.030)),
+    ((-0.8, 1.5, 12.0), (0.0, 0.033), (0.002, 0.018)),
+    ((0.0, 2.0, 8.0), (0.001, 0.027), (-0.001, 0.022)),
 ]
+# Where the Jacobian has rank 6 (F_x = 0 and d_y1 = d_y2): F_y is not observed at first order.
+DEGENERATE = [case for case in CASES if case[0][0] == 0.0 and case[1][1] == case[2][1]]
 
 
 @pytest.mark.parametrize('force, loc1, loc2', CASES)
 def test_noiseless_round_trip(sections, face, force, loc1, loc2):
     theta = contacts_to_parameters(force, [loc1, loc2])
     estimate = full_inverse(sections, model_strains(sections, theta), 1e-7, face)
-    assert not estimate.ambiguous
     np.testing.assert_allclose(estimate.force_n, force, atol=1e-9)
     np.testing.assert_allclose(estimate.locations_m, [loc1, loc2], atol=1e-12)
     assert estimate.normalised_residual < 1e-12
 
 
+def other_root(sections, theta):
+    """The second exact solution, from the derivation in ContactSolver.tangential_roots."""
+    fx, fy, fz, dx1, dy1, dx2, dy2 = theta
+    s = sections
+    c = 1.0 / s.axial_n + s.dz_m / s.bending_n_m
+    q = 1.0 / s.shear_n + s.dz_m / s.torsion_n_m
+    reach = (dy1 + dy2 + 2.0 * s.d14_m) / s.bending_n_m  # a1 + a2
+    w2 = c * s.axial_n * reach / fz
+    gap = dy1 - dy2
+    fx2 = -gap / (s.bending_n_m * w2)
+    gap2 = -s.bending_n_m * w2 * fx
+    fy2 = fy + s.axial_n * reach * fx / 2.0 + fz * gap / (2.0 * c * s.bending_n_m)
+    shift = -q * s.torsion_n_m * (fx2 - fx) / fz  # eps3, eps7 keep q F_x + F_z d_x / T
+    mean = 0.5 * (dy1 + dy2)
+    return np.array([fx2, fy2, fz, dx1 + shift, mean + 0.5 * gap2, dx2 + shift,
+                     mean - 0.5 * gap2])
+
+
+@pytest.mark.parametrize('force, loc1, loc2', CASES)
+def test_the_second_exact_root_is_the_derived_one(sections, face, force, loc1, loc2):
+    """Both roots fit the eight strains exactly; flagged ambiguous where both lie on the face."""
+    theta = contacts_to_parameters(force, [loc1, loc2])
+    second = other_root(sections, theta)
+    strain = model_strains(sections, theta)
+    np.testing.assert_allclose(model_strains(sections, second), strain, rtol=1e-9, atol=1e-18)
+    on_face = not np.any(face.distance_outside_y_m(second[[4, 6]]) > 0.0)
+    distinct = np.max(np.abs(second - theta) / [1, 1, 1, 1e-3, 1e-3, 1e-3, 1e-3]) > 1e-6
+    assert bool(full_inverse(sections, strain, 1e-7, face).ambiguous) == (on_face and distinct)
+
+
 def test_noiseless_random_batch(sections, face):
     theta = sample_contacts(np.random.default_rng(3), 500, face, tangential_max_n=3.0)
     estimate = full_inverse(sections, model_strains(sections, theta), 1e-7, face)
-    ok = ~estimate.ambiguous
-    assert ok.mean() > 0.85  # both roots admissible only for some tangential loads
-    np.testing.assert_allclose(estimate.theta[ok], theta[ok], atol=1e-8)
+    right = np.all(np.abs(estimate.theta - theta) < 1e-8, axis=-1)
+    # Off the face the second root is rejected; on it the smaller |F_t| is kept, which is
+    # right but for tilts whose second root happens to carry the smaller tangential force.
+    assert np.all(right[~estimate.ambiguous])
+    assert right.mean() > 0.97
     untangential = theta[:, 0] ** 2 + theta[:, 1] ** 2 == 0.0
-    assert not np.any(estimate.ambiguous[untangential])
+    assert np.all(right[untangential])
+    # The ruling's price: a proper grasp with unequal heights has a second exact root on the
+    # face (equal heights, F_y = F_z (d_y1 - d_y2) / (2 c S)).
+    assert np.all(estimate.ambiguous[untangential])
 
 
 def test_jacobian_matches_finite_difference(sections):
@@ -74,10 +115,14 @@ def test_closed_form_is_the_least_squares_optimum(sections, face, rng):
 
 
 def test_noise_errors_inside_reported_uncertainty(sections, face):
+    """The linear covariance holds where the noise is small against the distance between the
+    two exact roots: here sd(F_y) is 0.18 N for roots 7 N apart. At 1e-7 per sample (one
+    raw reading) sd(F_y) would be 2 N, the roots mix and a quarter of the quadratics have no
+    real root; the estimator works on averaged strains (sigma / sqrt(250))."""
     rng = np.random.default_rng(7)
     theta = contacts_to_parameters((0.5, 0.3, 15.0), [(0.001, 0.026), (-0.002, 0.024)])
     clean = model_strains(sections, theta)
-    sigma = 1e-7
+    sigma = 1e-8
     noisy = clean + rng.normal(0.0, sigma, (400, 8))
     estimate = full_inverse(sections, noisy, sigma, face)
     z = np.abs(estimate.theta - theta) / estimate.stddev
@@ -86,11 +131,25 @@ def test_noise_errors_inside_reported_uncertainty(sections, face):
     assert 0.7 < np.mean(estimate.normalised_residual) < 1.3  # chi^2 with one dof
 
 
-def test_tangential_force_is_weakly_observable(sections, face):
-    """F_y reaches the gauges only through the axial term F_y / A: the reported stddev says so."""
-    theta = contacts_to_parameters((0.0, 0.0, 10.0), [(0.0, 0.025), (0.0, 0.025)])
-    stddev = full_inverse(sections, model_strains(sections, theta), 1e-7, face).stddev
-    assert stddev[1] > 10 * stddev[0] and stddev[2] < 0.2
+def test_tangential_force_is_unobserved_at_a_centred_proper_grasp(sections):
+    """The ruling: F_y loads the fingers' front gauges with opposite signs, like a height
+    difference, so at F_x = 0, d_y1 = d_y2 the Jacobian has the null direction
+    d(F_x, F_y, d_y1, d_y2) = (-2 / (A K), 1, -c S / F_z, c S / F_z), d_x following."""
+    fz = 10.0
+    theta = contacts_to_parameters((0.0, 0.0, fz), [(0.0, 0.025), (0.0, 0.025)])
+    _, jacobian = model_strains_and_jacobian(sections, theta)
+    s = sections
+    c = 1.0 / s.axial_n + s.dz_m / s.bending_n_m
+    q = 1.0 / s.shear_n + s.dz_m / s.torsion_n_m
+    reach = 2.0 * (0.025 + s.d14_m) / s.bending_n_m
+    dfx = -2.0 / (s.axial_n * reach)
+    ddx = -q * s.torsion_n_m * dfx / fz
+    null = np.array([dfx, 1.0, 0.0, ddx, -c * s.bending_n_m / fz, ddx, c * s.bending_n_m / fz])
+    assert np.max(np.abs(jacobian @ null)) < 1e-9 * np.max(np.abs(jacobian))
+    # Away from it (unequal heights) F_y is observed, but far less well than F_x.
+    tilted = contacts_to_parameters((0.0, 0.0, fz), [(0.0, 0.020), (0.0, 0.030)])
+    _, jacobian = model_strains_and_jacobian(sections, tilted)
+    assert np.linalg.matrix_rank(jacobian / 1e-7) == 7
 
 
 def test_fz_consistency_is_the_residual(sections, face):
@@ -146,8 +205,11 @@ def test_solver_ml_is_exact_and_its_stddev_is_the_forward_models(sections, face,
     strain = model_strains(sections, theta)
     solution = ContactSolver(sections, 1e-7).solve(strain.tolist())  # no prior: plain ML
     np.testing.assert_allclose(solution.theta, theta, atol=1e-9)
-    reference = full_inverse(sections, strain, 1e-7, face).stddev  # (J' W J)^-1, beam.py
-    np.testing.assert_allclose(solution.stddev, reference, rtol=1e-6)
+    if (force, loc1, loc2) in DEGENERATE:  # (J' W J) singular: F_y and d_y unbounded
+        assert all(solution.stddev[k] > 1e3 for k in (1, 4, 6)), solution.stddev
+    else:
+        reference = full_inverse(sections, strain, 1e-7, face).stddev  # (J' W J)^-1, beam.py
+        np.testing.assert_allclose(solution.stddev, reference, rtol=1e-6)
     batched = ContactSolver(sections, 1e-7).solve(np.tile(strain, (3, 1)))
     np.testing.assert_allclose(np.stack(batched.theta, -1)[1], theta, atol=1e-9)
 
@@ -191,8 +253,12 @@ def test_significance_test_and_ml_when_significant(sections, force, expected):
     solution = ContactSolver(sections, sigma, 0.05, 4.0).solve(noisy.tolist())
     assert bool(solution.significant) == expected, solution.significance
     if expected:  # the ML estimate is reported, unbiased by the prior
-        np.testing.assert_allclose(solution.theta[:2], force[:2],
-                                   atol=4 * max(solution.stddev[:2]))
+        sd = np.array(solution.stddev[:2])
+        # With F_x = 0 the side quadratic often has no real root (the ML sits at its vertex,
+        # a fold where the linear covariance is unbounded): judge the value itself there.
+        assert np.all(np.isfinite(sd)) or solution.no_real_root
+        bound = np.where(np.isfinite(sd), 4.0 * sd, 0.5)
+        assert np.all(np.abs(np.array(solution.theta[:2]) - force[:2]) <= bound), solution.theta
 
 
 def test_map_errors_inside_reported_uncertainty_on_proper_grasps(sections):

@@ -20,8 +20,10 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from std_srvs.srv import Trigger
 
+from gripper_common.reasons import parse_coded
 from gripper_description.description import GripperDescription
 from gripper_estimation.beam import BeamSections, gripper_strains
+from gripper_estimation.tare import TareEvidence, TareRefusal
 from gripper_msgs.msg import ContactEstimate, SensorReadings
 from support.processes import ManagedProcess, executable, wait_until
 
@@ -296,18 +298,20 @@ def test_tare_refused_in_contact_accepted_without(launch, ros):
     contact = ros.subscribe(ContactEstimate, f'{namespace}/contact', RELIABLE)
     wait_until(lambda: ros.node.count_publishers(f'{namespace}/contact') > 0, 10.0,
                'the contact publisher')
-    # Untared gauges: with nothing held each finger reads about 0.4 N of holding force (below
-    # the contact thresholds).
+    # Untared gauges: with nothing held each finger reads about 0.4 N of holding force. The
+    # gripper starts open (the start-up zero takes the free reference), then grasps.
     offsets = np.array([1.0, 1.25, -0.5, 0.8, -0.6, -0.35, 0.3, 0.2]) * 1e-6
     case, grasp, detail = CASES['proper_centred_12N']
+    free = strains_of(CASES['no_contact'][0], offsets)
+    stream.send(free, 100, opening_m=0.06)
     in_contact = last_estimate_for(contact, stream.send(strains_of(case, offsets), 80))
     assert all(f.in_contact for f in in_contact.fingers)
 
     reply = ros.call(Trigger, f'{namespace}/tare', Trigger.Request())
     assert not reply.success
+    assert parse_coded(reply.message, TareRefusal)[0] is TareRefusal.IN_CONTACT, reply.message
     assert 'in contact' in reply.message and 'finger' in reply.message, reply.message
 
-    free = strains_of(CASES['no_contact'][0], offsets)
     released = last_estimate_for(contact, stream.send(free, 320))
     assert released.grasp == ContactEstimate.NO_CONTACT, released.grasp_detail
     reply = ros.call(Trigger, f'{namespace}/tare', Trigger.Request())
@@ -335,6 +339,73 @@ def test_tare_refused_in_contact_accepted_without(launch, ros):
     (result,) = _set_parameters(ros, namespace, residual_limit=30.0)
     assert result.successful, result.reason
     estimate = last_estimate_for(contact, stream.send(strains_of(case, offsets), 60))
+    check_estimate(estimate, case, grasp, detail)
+    assert estimate.holding_force == pytest.approx(12.0, abs=0.15)
+
+
+# Issue 21: the offsets of a real unit must not read as contact -----------------------------
+ISSUE_21_OFFSETS = np.array([-1.16, 0.29, 0.78, 0.54, -0.96, 1.07, 0.70, 0.70]) * 1e-6
+
+
+def _own_estimator(launch, ros, namespace: str):
+    process = start_estimator(launch, ros, namespace)
+    ros.wait_ready(process, services=[f'{namespace}/tare_free'])
+    stream = Stream(ros, namespace)
+    stream.wait_matched()
+    contact = ros.subscribe(ContactEstimate, f'{namespace}/contact', RELIABLE)
+    wait_until(lambda: ros.node.count_publishers(f'{namespace}/contact') > 0, 10.0,
+               'the contact publisher')
+    return process, stream, contact
+
+
+def test_issue_21_open_gripper_with_offsets_is_tared(launch, ros):
+    """The issue as reported: the estimator alone, ``sensors`` carrying the opening 6 cm and
+    eight constant strains with offsets of about 1 microstrain, no load; then ``tare``."""
+    _, stream, contact = _own_estimator(launch, ros, '/est_issue21')
+    stamps = stream.send(ISSUE_21_OFFSETS, 300, noise=0.0, opening_m=0.06)
+    for estimate in estimates_for(contact, stamps, minimum=100):
+        assert not any(f.in_contact for f in estimate.fingers), estimate.grasp_detail
+        assert estimate.grasp == ContactEstimate.NO_CONTACT, estimate.grasp_detail
+
+    reply = ros.call(Trigger, '/est_issue21/tare', Trigger.Request())
+    assert reply.success, reply.message
+    code, text = parse_coded(reply.message, TareEvidence, TareRefusal)
+    assert code is TareEvidence.FREE_BY_OPENING, reply.message
+    assert 'fingers free by the opening (60.0 mm' in text, reply.message
+
+    # Then loaded: the holding force carries no offset.
+    case, grasp, detail = CASES['proper_centred_12N']
+    estimate = last_estimate_for(contact, stream.send(strains_of(case, ISSUE_21_OFFSETS), 80))
+    check_estimate(estimate, case, grasp, detail)
+    assert estimate.holding_force == pytest.approx(12.0, abs=0.15)
+
+
+def test_tare_free_on_the_users_word(launch, ros):
+    """Offsets of up to 20 microstrain, the gripper still at 4 cm from the start: no evidence
+    that the fingers are free, so ``tare`` is refused; ``tare_free`` tares on the user's word
+    (logged as such), after which the fingers read free and a grasp reads right."""
+    namespace = '/est_tare_free'
+    process, stream, contact = _own_estimator(launch, ros, namespace)
+    offsets = np.random.default_rng(21).uniform(-20e-6, 20e-6, 8)
+    free = strains_of(CASES['no_contact'][0], offsets)
+    last_estimate_for(contact, stream.send(free, 260))
+
+    reply = ros.call(Trigger, f'{namespace}/tare', Trigger.Request())
+    assert not reply.success
+    assert parse_coded(reply.message, TareRefusal)[0] is TareRefusal.NO_EVIDENCE, reply.message
+    assert 'tare_free' in reply.message, reply.message
+
+    reply = ros.call(Trigger, f'{namespace}/tare_free', Trigger.Request())
+    assert reply.success, reply.message
+    assert parse_coded(reply.message, TareEvidence)[0] is TareEvidence.FREE_BY_USER, \
+        reply.message
+    wait_until(lambda: "tare_free: zeroed on the user's word" in process.log(), 5.0,
+               "the estimator's log of the user's word")
+
+    released = last_estimate_for(contact, stream.send(free, 60))
+    assert not any(f.in_contact for f in released.fingers), released.grasp_detail
+    case, grasp, detail = CASES['proper_centred_12N']
+    estimate = last_estimate_for(contact, stream.send(strains_of(case, offsets), 80))
     check_estimate(estimate, case, grasp, detail)
     assert estimate.holding_force == pytest.approx(12.0, abs=0.15)
 

@@ -18,7 +18,7 @@ START_M = 0.05
 
 def _backend(watchdog_s: float) -> SimBackend:
     backend = SimBackend(GripperDescription.default(), 500.0, {
-        'sim.scenario': 'none', 'sim.seed': 0, 'sim.ideal': False,
+        'sim.scenario': 'none', 'sim.seed': 0, 'sim.ideal': False, 'sim.unit': -1,
         'sim.initial_opening_m': START_M, 'sim.watchdog_s': watchdog_s})
     backend.open()
     return backend
