@@ -9,25 +9,60 @@ Gauss-Newton from a start the front gauges give (eq. 4.45 and eq. 5.49 read thro
 
     theta <- theta + (J' W J + P)^-1 (J' W r - P (theta - theta_prior))
 
-with W = Sigma^-1 the gauge noise and P the tangential prior's precision. As in the nominal
-solver (:mod:`gripper_estimation.inverse`), the maximum-likelihood (ML) fit decides: its
-tangential force is *significant* when its Mahalanobis distance from zero exceeds
-``significance_k``, and is then reported; otherwise the MAP fit under the prior
-N(0, ``tangential_prior_sigma_n``^2) on F_x and F_y is. The covariance is (J' W J + P)^-1.
+with W = Sigma^-1 and P the tangential prior's precision. Sigma is diagonal: each gauge's
+noise over the window averaged plus the square of its calibration residual
+(``GaugeSensitivity.residual_rms``: how far real loads on the bench fell from the bilinear
+form - a contact patch, the bridge's nonlinearity, a coefficient's error), so that a long
+window does not claim a precision the model does not have. As in the nominal solver
+(:mod:`gripper_estimation.inverse`), the decision is a test on the data: the tangential force
+is *significant* when the likelihood ratio of the maximum-likelihood (ML) fit against the
+best fit with F_x = F_y = 0, sqrt(chi2_0 - chi2_ML) (2 dof), exceeds ``significance_k``; the
+ML estimate is then reported, otherwise the MAP fit under the prior
+N(0, ``tangential_prior_sigma_n``^2) on F_x and F_y. The covariance is (J' W J + P)^-1.
+
+Where the iteration starts decides which root it finds: under SPEC §6's ruling the side
+equations have two exact roots for a tilted load at unequal heights (see
+:meth:`gripper_estimation.inverse.ContactSolver.tangential_roots`). The caller passes the
+nominal solver's choice (the root on the face with the smaller |F_t|) as ``start``; the
+calibrated model differs from the nominal one by a few per cent, so Gauss-Newton moves to the
+calibrated model's root next to it. At a centred grasp the first-order Jacobian has rank 6
+(F_y trades against d_y1 - d_y2 and eps_4 + eps_8 = 0): the ML fit's steps are damped
+(Levenberg-Marquardt) so they stay finite along that direction, and its covariance carries a
+weak prior N(0, ``ML_PRIOR_SIGMA_N``^2), far wider than any load the gripper takes, so it
+says the fit is undetermined there rather than failing.
+
+The offsets are the tare's, not the bench's: the estimator subtracts the tracked zero before
+calling, so the coefficients' offset column is set to zero here (:meth:`without_offsets`).
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from gripper_estimation.gauge_calibration import GAUGES_PER_FINGER, GaugeSensitivity
 
 PARAMETER_COUNT = 7
-ITERATIONS = 8
+ITERATIONS = 20
+# Levenberg-Marquardt damping of each step, relative to the information's diagonal.
+DAMPING = 1.0e-6
 # Steps smaller than this (N for forces, m for locations, scaled) end the iteration.
 CONVERGED = 1e-9
+# The ML fit's weak prior on F_x, F_y: four times the rated 25 N, no information in range.
+ML_PRIOR_SIGMA_N = 100.0
+# The fit with F_x = F_y = 0 of the significance test: a prior this tight holds them there.
+NO_TANGENTIAL_SIGMA_N = 1.0e-6
+
+
+@dataclass(frozen=True)
+class FrontForces:
+    """:meth:`CalibratedSolver.front_forces`: each finger's F_z from its front gauges."""
+
+    finger_force_z_n: np.ndarray  # (2,)
+    force_z_n: float              # their inverse-variance mean, the holding force
+    force_z_stddev_n: float       # its standard deviation
+    chi2: float                   # (f1 - f2)^2 / var(f1 - f2), 1 dof: both hold the same F_z
 
 
 @dataclass(frozen=True)
@@ -35,7 +70,7 @@ class CalibratedSolution:
     theta: np.ndarray            # (7,) reported estimate (ML if significant, else MAP)
     stddev: np.ndarray           # (7,) its posterior standard deviations
     significant: bool            # the ML tangential force differs from zero
-    significance: float          # its Mahalanobis distance from zero (2 dof)
+    significance: float          # sqrt(chi2 with F_t = 0 - chi2 of the ML fit), 2 dof
     chi2: float                  # the ML fit's sum of squared normalised residuals (1 dof)
 
 
@@ -48,10 +83,23 @@ class CalibratedSolver:
             raise ValueError(f'strain_sigma must be finite and > 0, got {strain_sigma}')
         self.sensitivity = sensitivity
         self.strain_sigma = float(strain_sigma)
-        self.prior_precision = 1.0 / tangential_prior_sigma_n ** 2
+        self.prior_precision = (0.0 if math.isinf(tangential_prior_sigma_n)
+                                else 1.0 / tangential_prior_sigma_n ** 2)
         self.significance_k = float(significance_k)
         c = sensitivity.coefficients
         self._blocks = (c[:GAUGES_PER_FINGER], c[GAUGES_PER_FINGER:])
+        self._model_variance = np.square(np.asarray(sensitivity.residual_rms, dtype=float))
+
+    def variances(self, scale: float) -> np.ndarray:
+        """Each gauge's variance (8,): noise of a ``scale``-weighted window plus model error."""
+        return self.strain_sigma ** 2 * scale + self._model_variance
+
+    @classmethod
+    def without_offsets(cls, sensitivity: GaugeSensitivity, *args, **kwargs) -> CalibratedSolver:
+        """A solver on ``sensitivity`` with its offsets zeroed: for strains the tare zeroed."""
+        coefficients = sensitivity.coefficients.copy()
+        coefficients[:, 0] = 0.0
+        return cls(replace(sensitivity, coefficients=coefficients), *args, **kwargs)
 
     # the model ----------------------------------------------------------------------------
     def predict(self, theta) -> tuple[np.ndarray, np.ndarray]:
@@ -76,55 +124,94 @@ class CalibratedSolver:
             jacobian[rows, columns[1]] = partial[:, 4]
         return strains, jacobian
 
+    def _front_row(self, finger: int, known) -> tuple[np.ndarray, float, float]:
+        """(weights w, with (F_z, F_z d_y) = W (eps_front - known terms); and the known
+        terms of the lower and upper gauge) of one finger, the rest of its load known."""
+        block = self._blocks[finger]
+        fx, fy, _, dx1, dy1, dx2, dy2 = (float(v) for v in known)
+        dx, dy, fy_own = (dx1, dy1, fy) if finger == 0 else (dx2, dy2, -fy)
+        # gauge = F_z (c_Fz + c_Fzdx d_x) + (F_z d_y) c_Fzdy + c_Fy F_y + c_Fx F_x + c_Fxdy F_x d_y
+        matrix = np.array([[block[g, 1] + block[g, 3] * dx, block[g, 2]] for g in (0, 1)])
+        rest = [block[g, 0] + block[g, 4] * fy_own + block[g, 5] * fx + block[g, 6] * fx * dy
+                for g in (0, 1)]
+        return np.linalg.inv(matrix), rest[0], rest[1]
+
+    def front_forces(self, eps, scale: float = 1.0, known=None) -> FrontForces:
+        """Each finger's F_z from its lower and upper gauge through C (eq. 4.45 with the
+        calibrated sensitivities), the rest of its load (d_x, F_y, F_x, F_x d_y) taken from
+        ``known`` (a theta; None: zero, eq. 4.45's assumption); ``scale`` multiplies the
+        variances (1 / samples averaged)."""
+        known = np.zeros(PARAMETER_COUNT) if known is None else known
+        gauge_variance = self.variances(scale)
+        forces, variances = np.empty(2), np.empty(2)
+        for finger in range(2):
+            inverse, lower_rest, upper_rest = self._front_row(finger, known)
+            front = np.array([eps[4 * finger] - lower_rest, eps[4 * finger + 1] - upper_rest])
+            forces[finger] = inverse[0] @ front
+            variances[finger] = float(np.square(inverse[0])
+                                      @ gauge_variance[4 * finger:4 * finger + 2])
+        weights = (1.0 / variances) / np.sum(1.0 / variances)
+        mismatch = forces[0] - forces[1]
+        return FrontForces(forces, float(weights @ forces),
+                           float(math.sqrt(1.0 / np.sum(1.0 / variances))),
+                           float(mismatch ** 2 / np.sum(variances)))
+
     def start(self, eps: np.ndarray) -> np.ndarray:
         """F_z and d_y from the front gauges through C, F_x = F_y = d_x = 0 (eqs 4.45, 5.49
         with the calibrated sensitivities of F_z and F_z d_y)."""
         theta = np.zeros(PARAMETER_COUNT)
         products = []
         for finger in range(2):
-            block = self._blocks[finger]
-            lower, upper = eps[4 * finger] - block[0, 0], eps[4 * finger + 1] - block[1, 0]
-            # lower = a0 F_z + a1 F_z d_y, upper = b0 F_z + b1 F_z d_y  (F_t = 0)
-            matrix = np.array([[block[0, 1], block[0, 2]], [block[1, 1], block[1, 2]]])
-            products.append(np.linalg.solve(matrix, [lower, upper]))   # (F_z, F_z d_y)
+            inverse, lower_rest, upper_rest = self._front_row(finger, theta)
+            products.append(inverse @ [eps[4 * finger] - lower_rest,
+                                       eps[4 * finger + 1] - upper_rest])
         fz = max(0.5 * (products[0][0] + products[1][0]), 1e-3)
         theta[2] = fz
         theta[4], theta[6] = products[0][1] / fz, products[1][1] / fz
         return theta
 
     # the fit ------------------------------------------------------------------------------
-    def _fit(self, eps: np.ndarray, theta: np.ndarray, prior: bool) -> tuple[np.ndarray, ...]:
-        weight = 1.0 / self.strain_sigma ** 2
+    def _fit(self, eps: np.ndarray, theta: np.ndarray, scale: float,
+             prior_precision: float) -> tuple[np.ndarray, ...]:
+        """Gauss-Newton under the prior N(0, 1 / prior_precision) on F_x and F_y (0: none,
+        the ML fit). Steps are Levenberg-Marquardt damped (``DAMPING``), which keeps them
+        finite along an unobservable direction without moving the fixed point; the
+        covariance carries at least the ML prior (``ML_PRIOR_SIGMA_N``)."""
+        weight = 1.0 / self.variances(scale)
         precision = np.zeros((PARAMETER_COUNT, PARAMETER_COUNT))
-        if prior:
-            precision[0, 0] = precision[1, 1] = self.prior_precision
+        precision[0, 0] = precision[1, 1] = prior_precision
         for _ in range(ITERATIONS):
             predicted, jacobian = self.predict(theta)
             residual = eps - predicted
-            normal = weight * jacobian.T @ jacobian + precision
-            gradient = weight * jacobian.T @ residual - precision @ theta
+            information = jacobian.T @ (weight[:, None] * jacobian)
+            normal = information + precision + DAMPING * np.diag(np.diag(information))
+            gradient = jacobian.T @ (weight * residual) - precision @ theta
             step = np.linalg.solve(normal, gradient)
             theta = theta + step
             if np.max(np.abs(step)) < CONVERGED:
                 break
         predicted, jacobian = self.predict(theta)
-        normal = weight * jacobian.T @ jacobian + precision
-        chi2 = float(np.sum((eps - predicted) ** 2) * weight)
-        return theta, np.linalg.inv(normal), chi2
+        floor = np.zeros_like(precision)
+        floor[0, 0] = floor[1, 1] = max(prior_precision, 1.0 / ML_PRIOR_SIGMA_N ** 2)
+        covariance = np.linalg.inv(jacobian.T @ (weight[:, None] * jacobian) + floor)
+        chi2 = float(np.sum((eps - predicted) ** 2 * weight))
+        return theta, covariance, chi2
 
-    def solve(self, strain) -> CalibratedSolution:
-        """The contact of both fingers in contact from the eight strains (see module)."""
+    def solve(self, strain, scale: float = 1.0, start=None) -> CalibratedSolution:
+        """The contact of both fingers in contact from the eight strains (see module);
+        ``scale`` multiplies the variances (1 / samples averaged), ``start`` a theta to
+        iterate from (the nominal solver's root; None: :meth:`start`)."""
         eps = np.asarray(strain, dtype=float)
-        start = self.start(eps)
-        ml, ml_cov, chi2 = self._fit(eps, start, prior=False)
-        tangential = ml[0:2]
-        covariance = ml_cov[0:2, 0:2]
-        significance = float(math.sqrt(max(tangential @ np.linalg.solve(covariance, tangential),
-                                           0.0)))
-        if significance > self.significance_k:
+        first = self.start(eps) if start is None else np.asarray(start, dtype=float)
+        ml, ml_cov, chi2 = self._fit(eps, first, scale, 0.0)
+        untilted = first.copy()
+        untilted[0:2] = 0.0
+        _, _, chi2_untilted = self._fit(eps, untilted, scale, 1.0 / NO_TANGENTIAL_SIGMA_N ** 2)
+        significance = float(math.sqrt(max(chi2_untilted - chi2, 0.0)))
+        significant = significance > self.significance_k
+        if significant or self.prior_precision == 0.0:
             theta, cov = ml, ml_cov
         else:
-            theta, cov, _ = self._fit(eps, ml, prior=True)
+            theta, cov, _ = self._fit(eps, ml, scale, self.prior_precision)
         return CalibratedSolution(theta=theta, stddev=np.sqrt(np.diag(cov)),
-                                  significant=significance > self.significance_k,
-                                  significance=significance, chi2=chi2)
+                                  significant=significant, significance=significance, chi2=chi2)

@@ -9,6 +9,10 @@ F_z (eq. 4.45) against the free reference with hysteresis, then estimate by ``me
   distance from what F_t = 0 predicts above ``tangential_significance_k``), otherwise the MAP
   estimate under the tangential prior N(0, ``tangential_prior_sigma_n``^2), which is far
   better conditioned in d_y;
+  With a ``calibration_file`` (:mod:`gauge_calibration`, fitted on a bench) the same
+  decision runs on the calibrated gauge model (:mod:`calibrated_inverse`), started from the
+  nominal solver's root, and the holding force is the calibrated eq. 4.45 given the long
+  window's tangential load; the offsets stay the tare's;
 - "decoupled": eqs 4.45 and 5.49-5.51 per finger, F_x = F_y = 0 assumed (:mod:`single_finger`);
 - "nn": the trained one-hidden-layer network (:mod:`neural`).
 
@@ -39,7 +43,9 @@ import numpy as np
 from gripper_common.reasons import coded
 from gripper_description.description import GAUGE_COUNT, GripperDescription
 from gripper_estimation.beam import BeamSections, finger2_force, finger_holding_forces_n
+from gripper_estimation.calibrated_inverse import CalibratedSolver
 from gripper_estimation.contact_detection import ContactDetectionConfig, ContactDetector
+from gripper_estimation.gauge_calibration import GaugeSensitivity
 from gripper_estimation.grasp import FingerContactView, GraspClass, GraspConfig, classify_grasp
 from gripper_estimation.inverse import ContactSolver, FaceExtent
 from gripper_estimation.neural import DEFAULT_MODEL_FILE, OneHiddenLayerNetwork
@@ -83,7 +89,9 @@ class ContactEstimatorConfig:
     inverse reported) when the side gauges' Mahalanobis distance from what F_t = 0 predicts
     exceeds this;
     ``location_min_force_n`` / ``location_max_stddev_m``: below / above them a location is
-    reported but not valid; ``model_file``: network for method "nn".
+    reported but not valid; ``model_file``: network for method "nn";
+    ``calibration_file``: a gauge calibration (:meth:`GaugeSensitivity.save`) for method
+    "model" (None: the report's nominal coefficients).
     """
 
     method: str = 'model'
@@ -99,6 +107,7 @@ class ContactEstimatorConfig:
     location_min_force_n: float = 1.0
     location_max_stddev_m: float = 0.002
     model_file: pathlib.Path = DEFAULT_MODEL_FILE
+    calibration_file: pathlib.Path | None = None
 
     def check(self) -> str | None:
         """Why this configuration is unusable (naming the field and bound), or None."""
@@ -241,15 +250,24 @@ class ContactEstimator:
             self.config.tangential_prior_sigma_n,
             self.config.tangential_significance_k,
         )
+        self.calibrated = (
+            CalibratedSolver.without_offsets(
+                GaugeSensitivity.load(self.config.calibration_file), self.config.strain_sigma,
+                self.config.tangential_prior_sigma_n, self.config.tangential_significance_k)
+            if self.config.calibration_file is not None
+            else None
+        )
         fz_var = self.solver.front_covariance[0][0]
         self._holding_unit_sd = math.sqrt(fz_var)
         # sd of one finger's eq. 4.45 per sample, and of the two fingers' difference
         k = self.sections.bending_n_m / self.sections.d12_m
         self._finger_fz_unit_sd = k * math.sqrt(2.0) * self.config.strain_sigma
         self._pair_estimate = {
-            'model': self._model, 'decoupled': self._decoupled, 'nn': self._network
+            'model': self._model if self.calibrated is None else self._calibrated_model,
+            'decoupled': self._decoupled, 'nn': self._network
         }[self.config.method]
-        self.detector = ContactDetector(self.config.contact)
+        self.detector = ContactDetector(self.config.contact, self._finger_fz_unit_sd,
+                                        self.config.filter_samples)
         self.zero = ZeroTracker(self.config.tare)
         self.freedom = FreedomMonitor(
             self.config.tare,
@@ -318,7 +336,8 @@ class ContactEstimator:
         mean_raw = self._short.mean()
         contact = self._zero_and_detect(float(stamp_s), mean_raw, opening_m)
         eps = mean_raw - self.zero.offsets
-        fz = finger_holding_forces_n(self.sections, eps)
+        fz = (finger_holding_forces_n(self.sections, eps) if self.calibrated is None
+              else self.calibrated.front_forces(eps).finger_force_z_n)
         if contact != self._long_contact:  # restart the location window at every change
             self._long.reset()
             self._long_contact = contact
@@ -353,13 +372,14 @@ class ContactEstimator:
             readings=self.zero.window_readings, needed=needed, window=self.freedom.window(),
             free_opening=self.freedom.free_opening, referenced=self.detector.referenced,
             in_contact=self.detector.in_contact, rise_n=self.detector.rise_n,
-            on_threshold_n=self.config.contact.on_threshold_n,
+            on_threshold_n=self.detector.on_n,
             reference=self.zero.reference, user_word=user_word)
         if not isinstance(verdict, TareEvidence):
             return False, coded(verdict, text)
         used = self.zero.zero_on_window(
             self._stamp_s, f'the tare at t={self._stamp_s:.2f} s ({verdict.value})')
-        self.detector.set_reference(finger_holding_forces_n(self.sections, self.zero.offsets))
+        self.detector.set_reference(finger_holding_forces_n(self.sections, self.zero.offsets),
+                                    samples=self.zero.reference_samples)
         self.detector.reset()
         self._short.reset()
         self._long.reset()
@@ -401,7 +421,8 @@ class ContactEstimator:
         elif not self.zero.startup_done:
             self.zero.startup_pause()
         self.detector.set_reference(finger_holding_forces_n(self.sections, self.zero.offsets),
-                                    referenced=self.zero.referenced)
+                                    referenced=self.zero.referenced,
+                                    samples=self.zero.reference_samples)
         contact = self.detector.update(force_raw_n)
         hold = (starting or not self.zero.referenced or contact[0] or contact[1]
                 or self.freedom.moving_contact)
@@ -487,6 +508,43 @@ class ContactEstimator:
             model_name='single-finger model (F_x = F_y = 0 assumed)',
         )
 
+    def _calibrated_model(self, eps, n_short, eps_long, n_long) -> PairEstimate:
+        """Method "model" on a calibration: the nominal solver's root refined on the
+        calibrated model (long window), the holding force from the short window's front
+        gauges given that tangential load."""
+        calibrated = self.calibrated
+        if calibrated.front_forces(eps_long).force_z_n <= 0.0:  # window just restarted
+            short = calibrated.front_forces(eps, 1.0 / n_short)
+            self._mismatch_n = float(short.finger_force_z_n[0] - short.finger_force_z_n[1])
+            return self._no_location_yet(short.force_z_n, short.force_z_stddev_n, short.chi2)
+        nominal = self.solver.solve(eps_long.tolist(), 1.0 / n_long)
+        sol = calibrated.solve(eps_long, 1.0 / n_long, start=nominal.theta)
+        short = calibrated.front_forces(eps, 1.0 / n_short, known=sol.theta)
+        self._mismatch_n = float(short.finger_force_z_n[0] - short.finger_force_z_n[1])
+        fx, fy, _, dx1, dy1, dx2, dy2 = sol.theta
+        sd = sol.stddev
+        return PairEstimate(
+            force1_n=np.array([fx, fy, short.force_z_n]),
+            force_stddev_n=np.array([sd[0], sd[1], short.force_z_stddev_n]),
+            locations_m=((dx1, dy1), (dx2, dy2)),
+            location_stddevs_m=((sd[3], sd[4]), (sd[5], sd[6])),
+            residual=short.chi2,
+            tangential_valid=True,
+            tangential_significant=bool(sol.significant),
+        )
+
+    def _no_location_yet(self, force_z_n, holding_sd, residual) -> PairEstimate:
+        """The holding force alone, while the long window is too young to place the contact."""
+        return PairEstimate(
+            force1_n=np.array([0.0, 0.0, force_z_n]),
+            force_stddev_n=np.array([math.inf, math.inf, holding_sd]),
+            locations_m=(np.array([0.0, self.face.centre_y_m]),) * 2,  # face centres
+            location_stddevs_m=(np.full(2, np.inf),) * 2,
+            residual=residual,
+            tangential_valid=False,
+            tangential_significant=False,
+        )
+
     def _model(self, eps, n_short, eps_long, n_long) -> PairEstimate:
         """Method "model": holding force from the short window, the rest from the long one."""
         solver = self.solver
@@ -496,15 +554,7 @@ class ContactEstimator:
         holding_sd = self._holding_unit_sd / math.sqrt(n_short)
         long = eps_long.tolist()
         if solver.front_fit(long, 1.0).force_z_n <= 0.0:  # window just restarted, noisy sample
-            return PairEstimate(
-                force1_n=np.array([0.0, 0.0, short.force_z_n]),
-                force_stddev_n=np.array([math.inf, math.inf, holding_sd]),
-                locations_m=(np.array([0.0, self.face.centre_y_m]),) * 2,  # face centres
-                location_stddevs_m=(np.full(2, np.inf),) * 2,
-                residual=short.chi2,
-                tangential_valid=False,
-                tangential_significant=False,
-            )
+            return self._no_location_yet(short.force_z_n, holding_sd, short.chi2)
         sol = solver.solve(long, 1.0 / n_long)
         fx, fy, _, dx1, dy1, dx2, dy2 = sol.theta
         sd = sol.stddev

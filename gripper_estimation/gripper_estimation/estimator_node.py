@@ -30,7 +30,8 @@ and estimate rates, residual, drift and offset per gauge, tare state, free refer
 count and the last reason.
 
 Parameters (declared with ranges; the gripper description comes from DeclaredParameters):
-``method`` (model | decoupled | nn), ``model_file`` (empty = the shipped network), contact
+``method`` (model | decoupled | nn), ``model_file`` (empty = the shipped network),
+``calibration_file`` (empty = the report's nominal gauge coefficients), contact
 thresholds, noise sigma, filter window, residual limit, tare window and evidence, start-up
 zero, grasp-check thresholds.
 A bad value or an unloadable model file at start-up ends the node (exit code 2, the reason
@@ -66,6 +67,7 @@ from gripper_estimation.estimator import (
     ContactEstimatorConfig,
     ValidityConfig,
 )
+from gripper_estimation.gauge_calibration import GaugeSensitivity
 from gripper_estimation.grasp import GraspClass, GraspConfig
 from gripper_estimation.messages import (
     estimate_message,
@@ -86,6 +88,9 @@ NODE_PARAMETERS = [
     ParameterSpec('model_file', '',
                   'network file (.npz) for method nn; empty = the network shipped with '
                   'gripper_estimation'),
+    ParameterSpec('calibration_file', '',
+                  'gauge calibration (.npz written by `gripper calibrate`) for method model; '
+                  'empty = the report\'s nominal coefficients'),
     ParameterSpec('contact_on_threshold_n', _DEFAULTS.contact.on_threshold_n,
                   'a finger comes into contact when its F_z rises above this, N', 0.0, 100.0),
     ParameterSpec('contact_off_threshold_n', _DEFAULTS.contact.off_threshold_n,
@@ -161,6 +166,8 @@ def estimator_config(values: Mapping[str, Any]) -> tuple[ContactEstimatorConfig 
                      startup_s=values['startup_zero_s']),
         validity=replace(ValidityConfig(), residual_limit=values['residual_limit']),
         model_file=model_path(values['model_file']),
+        calibration_file=(pathlib.Path(values['calibration_file']).expanduser()
+                          if values['calibration_file'].strip() else None),
     )
     reason = config.check()
     if reason:
@@ -170,6 +177,11 @@ def estimator_config(values: Mapping[str, Any]) -> tuple[ContactEstimatorConfig 
             OneHiddenLayerNetwork.load(config.model_file)
         except ModelFileError as error:
             return None, f'model_file: {error}'
+    if config.calibration_file is not None:
+        try:
+            GaugeSensitivity.load(config.calibration_file)
+        except ValueError as error:
+            return None, f'calibration_file: {error}'
     return config, ''
 
 

@@ -117,14 +117,15 @@ class GaugeSensitivity:
         """Read a file written by :meth:`save`; ValueError naming what is wrong with it."""
         try:
             with np.load(path, allow_pickle=False) as data:
-                if str(data['format']) != FILE_FORMAT:
-                    raise ValueError(f'{path}: format {data["format"]!s}, expected {FILE_FORMAT}')
+                file_format = str(data['format'])
                 sensitivity = cls(np.array(data['coefficients'], dtype=float),
                                   np.array(data['stddev'], dtype=float),
                                   np.array(data['residual_rms'], dtype=float),
                                   int(data['samples']))
-        except (OSError, KeyError) as error:
+        except (OSError, KeyError, ValueError) as error:  # missing, not .npz, fields missing
             raise ValueError(f'{path}: not a gauge calibration file ({error})') from error
+        if file_format != FILE_FORMAT:
+            raise ValueError(f'{path}: format {file_format}, expected {FILE_FORMAT}')
         shape = (GAUGE_COUNT, FEATURE_COUNT)
         if sensitivity.coefficients.shape != shape or sensitivity.stddev.shape != shape:
             raise ValueError(f'{path}: coefficients must be {shape}, got '

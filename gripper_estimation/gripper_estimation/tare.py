@@ -281,6 +281,7 @@ class ZeroTracker:
         self._startup_count = 0
         self._startup_free_s = 0.0
         self._startup_last_s: float | None = None
+        self.reference_samples = 0   # readings the free reference averages (0: none)
 
     @property
     def drift(self) -> np.ndarray:
@@ -313,6 +314,7 @@ class ZeroTracker:
         self._startup_count += 1
         self.offsets = self._startup_sum / self._startup_count
         self.tared_offsets = self.offsets.copy()
+        self.reference_samples = self._startup_count
         self.startup_done = self._startup_free_s >= self.config.startup_s
         state = 'the start-up zero' if self.startup_done else 'the provisional start-up zero'
         self.reference = (f'{state} on {self._startup_count} readings to t={stamp_s:.2f} s '
@@ -328,6 +330,7 @@ class ZeroTracker:
         self.tared_offsets = self.offsets.copy()
         self.tare_stamp_s = stamp_s
         self.reference = reference
+        self.reference_samples = len(self._window)
         self.startup_done = True
         return len(self._window)
 

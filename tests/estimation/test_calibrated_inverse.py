@@ -6,8 +6,10 @@ import dataclasses
 import numpy as np
 import pytest
 
+from gripper_estimation.beam import BeamSections
 from gripper_estimation.calibrated_inverse import CalibratedSolver
 from gripper_estimation.gauge_calibration import GaugeSensitivity, fit_sensitivity
+from gripper_estimation.inverse import ContactSolver
 from gripper_sim.gauges import GaugeImperfections, GaugeUnit
 
 SIGMA = 0.2e-6
@@ -23,10 +25,7 @@ CASES = [  # finger 1's force (N), both contact points (d_x, d_y) (m)
     ((0.0, 0.0, 5.0), ((2e-3, 0.031), (-2e-3, 0.019))),
     ((1.5, 0.0, 15.0), ((1e-3, 0.025), (-1e-3, 0.025))),
 ]
-# Not yet here: tilted loads with F_y at unequal heights, where eqs 4.34-4.44 under SPEC's
-# ruling have two exact roots and Gauss-Newton from F_t = 0 may find the other one (F_y 16.5
-# N for (1.5, -2, 15) N); the root choice of the nominal solver (on the face, smaller F_t) is
-# still to be brought to this one (issue 14).
+TILTED = ((1.5, -2.0, 15.0), ((1e-3, 0.021), (-1e-3, 0.029)))
 
 
 @pytest.mark.parametrize('force1, locations', CASES)
@@ -61,3 +60,46 @@ def test_a_calibrated_unit_is_read_right_where_the_nominal_model_is_not(descript
     nominal = CalibratedSolver(GaugeSensitivity.nominal(description.beam), SIGMA).solve(strains)
     assert np.max(np.abs(nominal.theta[3:] - points.reshape(-1))) > 0.5e-3, \
         'the uncalibrated model misplaces the contact on this unit'
+
+
+def test_tilted_load_at_unequal_heights_from_the_nominal_root(description):
+    """Eqs 4.34-4.44 under SPEC's ruling have two exact roots here; started from F_t = 0
+    Gauss-Newton may find the far one, from the nominal solver's choice it finds the load."""
+    force1, locations = TILTED
+    sensitivity = GaugeSensitivity.nominal(description.beam)
+    strains = sensitivity.strains(_own(force1), np.array(locations))
+    nominal = ContactSolver(BeamSections.from_params(description.beam), SIGMA).solve(
+        strains.tolist())
+    solution = CalibratedSolver(sensitivity, SIGMA).solve(strains, start=nominal.theta)
+    assert solution.significant
+    np.testing.assert_allclose(solution.theta, [*force1, *locations[0], *locations[1]],
+                               rtol=0, atol=1e-6)
+
+
+def test_significance_is_a_test_on_the_data(description):
+    """On the estimator's 250-sample window: no tangential load gives a likelihood ratio
+    against F_t = 0 of noise size (not significant); 0.5 N of F_x at 10 N is far beyond it.
+    (At a centred grasp F_x reaches the gauges mostly through eps_4 - eps_8, one sample
+    does not show it.)"""
+    sensitivity = GaugeSensitivity.nominal(description.beam)
+    rng = np.random.default_rng(3)
+    solver = CalibratedSolver(sensitivity, SIGMA)
+    window = 250
+    points = np.array(((0.0, 0.025), (0.0, 0.025)))
+    quiet = [solver.solve(sensitivity.strains(_own((0.0, 0.0, 10.0)), points)
+                          + rng.normal(0.0, SIGMA / np.sqrt(window), 8), 1.0 / window)
+             for _ in range(20)]
+    assert not any(s.significant for s in quiet)
+    assert max(s.significance for s in quiet) < 4.0
+    tilted = solver.solve(sensitivity.strains(_own((0.5, 0.0, 10.0)), points), 1.0 / window)
+    assert tilted.significant and tilted.significance > 10.0
+
+
+def test_the_calibration_residual_is_a_noise_floor(description):
+    """A window's noise falls with its length; the model error the bench measured does not."""
+    sensitivity = GaugeSensitivity.nominal(description.beam)
+    floored = dataclasses.replace(sensitivity, residual_rms=np.full(8, 0.05e-6))
+    np.testing.assert_allclose(CalibratedSolver(sensitivity, SIGMA).variances(1e-6),
+                               SIGMA ** 2 * 1e-6)
+    np.testing.assert_allclose(CalibratedSolver(floored, SIGMA).variances(1e-6),
+                               0.05e-6 ** 2 + SIGMA ** 2 * 1e-6)

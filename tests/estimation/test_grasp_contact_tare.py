@@ -61,6 +61,24 @@ def test_hysteresis():
     assert states == [False, False, True, True, True, False, False, True]
 
 
+def test_thresholds_never_below_the_noise():
+    """At the report's 0.8 uE a finger's F_z is 1.7 N per sample: 5 sigma of a 10-sample
+    window against a 200-reading reference is 2.8 N, above the configured 1 N; a reference of
+    4 readings raises it further; without noise the configured thresholds hold."""
+    config = ContactDetectionConfig(on_threshold_n=1.0, off_threshold_n=0.5)
+    quiet = ContactDetector(config)
+    assert (quiet.on_n, quiet.off_n) == (1.0, 0.5)
+    noisy = ContactDetector(config, sample_noise_n=1.7, window_samples=10)
+    noisy.set_reference([0.0, 0.0], samples=200)
+    assert noisy.on_n == pytest.approx(5 * 1.7 * (1 / 10 + 1 / 200) ** 0.5)
+    assert noisy.off_n == pytest.approx(3 * 1.7 * (1 / 10 + 1 / 200) ** 0.5)
+    assert noisy.update([2.0, 0.0]) == (False, False)   # 2 N is noise here
+    assert noisy.update([3.0, 0.0]) == (True, False)
+    young = noisy.on_n
+    noisy.set_reference([0.0, 0.0], samples=4)
+    assert noisy.on_n > 1.5 * young
+
+
 def test_bad_hysteresis_refused():
     with pytest.raises(ValueError, match='off_threshold_n'):
         ContactDetector(ContactDetectionConfig(on_threshold_n=0.5, off_threshold_n=1.0))

@@ -40,6 +40,8 @@ def test_defaults_build_a_config():
     ({'method': 'nn', 'model_file': '/nonexistent/net.npz'}, ('model_file',
                                                               '/nonexistent/net.npz')),
     ({'model_file': '/nonexistent/net.npz'}, ('/nonexistent/net.npz',)),
+    ({'calibration_file': '/nonexistent/unit3.npz'}, ('calibration_file',
+                                                      '/nonexistent/unit3.npz')),
 ])
 def test_bad_values_refused_with_reason(change, words):
     config, reason = estimator_config({**DEFAULT_VALUES, **change})

@@ -21,8 +21,10 @@ from rcl_interfaces.srv import ListParameters, SetParameters
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
+from gripper_common.reasons import parse_coded
 from gripper_control.modes import ControllerConfig, refusal_code
 from gripper_description.description import GripperDescription
+from gripper_estimation.tare import TareRefusal
 from gripper_msgs.action import GripperCommand
 from gripper_msgs.msg import ArmatureCommand, GripperState, SensorReadings
 from gripper_msgs.srv import SetForce, SetOpening
@@ -160,12 +162,17 @@ def test_set_force_refuses_bad_requests(suite, force, level, width):
 @given(calls=st.lists(st.sampled_from(['/stop', '/tare']), min_size=1, max_size=6))
 def test_stop_and_tare_in_any_order(suite, calls):
     """stop always succeeds from IDLE and nothing moves; tare with nothing in contact
-    succeeds; either replies with a message."""
+    succeeds, or is refused for want of evidence (the fingers rest short of the open quarter
+    of the stroke: nothing tells them free, issue 21); either replies with a message."""
     before = suite.still()
     for name in calls:
         reply = suite.ros.call(Trigger, name, Trigger.Request())
         assert reply.message.strip()
-        assert reply.success, f'{name}: {reply.message}'
+        if name == '/tare' and not reply.success:
+            assert parse_coded(reply.message, TareRefusal)[0] == TareRefusal.NO_EVIDENCE, \
+                reply.message
+        else:
+            assert reply.success, f'{name}: {reply.message}'
     suite.assert_no_motion(before, ' '.join(calls))
     suite.alive()
 
