@@ -7,9 +7,10 @@ Simulator path (the figures that count). Each scenario is built with gripper_sim
 (ObjectSpec/Scenario) and run in gripper_sim.simulator.Simulator with its default sensor model
 (noise, zero drift, slow release, A/D) at default noise and 3x noise; the strains the node sees
 are gripper_driver.calibration.Calibration(...).apply(sample).strain. Per scenario: 0.5 s with
-no object (the estimator tares after 0.4 s), then the object is put between the fingers at an
-opening that gives the wanted holding force (the self-locking screw holds it at 0 V; closing
-at a small voltage would take seconds through the 10 N friction dead zone), and 1.2 s of
+no object and the fingers open (the estimator tares after 0.45 s on that evidence), then the
+fingers are set at an object at the opening that gives the wanted holding force (the
+self-locking screw holds it at 0 V; closing at a small voltage would take seconds through the
+10 N friction dead zone), and 1.2 s of
 grasp. The node's outputs (ContactEstimator.update on every 500 Hz sample, the estimator
 configured with the simulator's noise) are scored from 0.7 s after contact, every 10th sample.
 
@@ -17,11 +18,15 @@ Scenario set: proper grasps (a grid of holding forces 1.5-24 N x contact points 
 faces, no tangential force), tilted grasps (tangential force proportional to F_z, or constant),
 edge contacts (1.5 mm from an edge) and one-finger contacts (bolted object off centre).
 
-Imperfect units (``--units N``, default 20): the same scenario set on N seeded simulated units
-(gripper_sim.gauges.GaugeUnit.numbered: gauge placement and angles, gauge-factor spread,
-the 45-degree gauges' Poisson pickup, transverse sensitivity, zero offsets, a contact patch)
-at the report era's 0.8 uE noise, the estimator on its nominal model and tared once with the
-fingers open: what an uncalibrated real gripper would give.
+Imperfect units (``--units N``, default 20; the figures that count): the same scenario set on
+N seeded simulated units (gripper_sim.gauges.GaugeUnit.numbered: gauge placement and angles,
+gauge-factor spread, the 45-degree gauges' Poisson pickup, transverse sensitivity, zero
+offsets, a contact patch) at the report era's 0.8 uE noise (40-sample holding-force window),
+each estimator tared once with the fingers open: (a) "nominal", the model method on the
+report's coefficients, what an uncalibrated gripper gives; (b) "calibrated", the model method
+on the unit's calibration file, fitted to a simulated Fig. 4 bench of 60 known loads
+(gripper_sim.calibration_bench); (c) "nn bench", the network trained on 2000 bench loads of
+the unit; (d) "decoupled", eqs 4.45 and 5.49-5.51.
 
 Cross-check: the forward model + white gaussian noise (no simulator), as before.
 """
@@ -30,6 +35,8 @@ from __future__ import annotations
 
 import argparse
 import math
+import pathlib
+import tempfile
 import time
 from dataclasses import replace
 
@@ -39,10 +46,18 @@ from gripper_description.description import GripperDescription
 from gripper_driver.calibration import Calibration
 from gripper_estimation.beam import BeamSections, finger2_force
 from gripper_estimation.estimator import ContactEstimator, ContactEstimatorConfig
+from gripper_estimation.gauge_calibration import fit_sensitivity
 from gripper_estimation.grasp import FingerContactView, GraspClass, GraspConfig, classify_grasp
 from gripper_estimation.inverse import ContactSolver, FaceExtent, full_inverse, model_strains
 from gripper_estimation.neural import DEFAULT_MODEL_FILE, OneHiddenLayerNetwork, report_network
-from gripper_estimation.train import sample_contacts
+from gripper_estimation.train import (
+    BENCH_FZ_WEIGHT,
+    bench_training_data,
+    force_z_weights,
+    sample_contacts,
+    train,
+)
+from gripper_sim import calibration_bench
 from gripper_sim.gauges import GaugeUnit
 from gripper_sim.scenario import ObjectSpec, Scenario
 from gripper_sim.sensors import SensorConfig
@@ -54,6 +69,11 @@ METHODS = ('model', 'decoupled', 'nn')
 RATE_HZ = 500.0
 WIDTH_M = 0.03
 STIFFNESS = 1.0e6
+# The holding-force window at the report era's noise (0.8 uE): 40 samples (80 ms) keep a
+# finger's F_z noise at 0.27 N, so contact detection (5 sigma) starts at 1.4 N, not 2.7 N.
+NOISY_FILTER_SAMPLES = 40
+NETWORK_BENCH_LOADS = 2000  # the network's training bench per unit (25 readings each)
+BENCH_LOADS = 60          # the calibration bench's loads per unit (gripper calibrate's default)
 GOALS = ('goals: holding RMS <= 2 % of 25 N (0.5 N); location RMS <= 1 mm on proper grasps; '
          'grasp class >= 95 % over the scenario set; model update() >= 5 kHz per sample')
 REPORT_NETWORK_NOTE = (
@@ -107,7 +127,9 @@ def run_scenario(description, spec, force_n, sensor_config, estimators, seed, ga
         opening = spec.width_m - 2.0 * force_n / STIFFNESS
     else:  # finger 1 touches alone: p1 = force / k, p2 = p1 + 2c < 0
         opening = spec.width_m - 2.0 * spec.centre_offset_m - 2.0 * force_n / STIFFNESS
-    sim = Simulator(description, Scenario('free', object=None, initial_opening_m=opening),
+    # The fingers open and free first (the tare's evidence), then the object between them.
+    open_m = description.stroke.max_opening_m - 0.005
+    sim = Simulator(description, Scenario('free', object=None, initial_opening_m=open_m),
                     seed=seed, sensor_config=sensor_config, gauges=gauges)
     calibration = Calibration(description.potentiometer, description.bridge)
     dt = 1.0 / RATE_HZ
@@ -115,14 +137,18 @@ def run_scenario(description, spec, force_n, sensor_config, estimators, seed, ga
     total = int(1.7 * RATE_HZ)
     for k in range(total):
         if k == int(0.5 * RATE_HZ):
+            sim.plant.reset(opening)  # the fingers set at the object (the screw holds them)
             sim.set_scenario(Scenario('grasp', object=spec, initial_opening_m=opening))
         sim.advance(0.0, dt)
         sample = calibration.apply(sim.sample())
         results = {m: e.update(sim.time_s, sample.strain, sample.opening_m)
                    for m, e in estimators.items()}
-        if k == int(0.4 * RATE_HZ):
-            for estimator in estimators.values():
-                estimator.tare()
+        if k == int(0.45 * RATE_HZ):
+            for label, estimator in estimators.items():
+                ok, reply = estimator.tare()
+                if not ok:
+                    raise RuntimeError(f'{label}: the tare with the fingers open was refused: '
+                                       f'{reply}')
         if k >= int(1.2 * RATE_HZ) and k % 10 == 0:
             scored.append((sim.truth, results))
     return scored
@@ -135,69 +161,123 @@ def simulator_benchmark(description, quick: bool, network_ok: bool) -> None:
     for factor in (1.0, 3.0):
         sensor_config = SensorConfig(strain_noise=SensorConfig().strain_noise * factor)
         config = ContactEstimatorConfig(strain_sigma=sensor_config.strain_noise)
+        configs = {m: replace(config, method=m) for m in methods}
         started = time.perf_counter()
-        rows = scored_rows(description, scenarios, sensor_config, config, methods)
+        rows = scored_rows(description, scenarios, sensor_config, lambda _u, c=configs: c)
         print(f'=== simulator, exact gauge model, noise {factor:g}x '
               f'({sensor_config.strain_noise:.2g} strain/sample), {len(scenarios)} scenarios, '
               f'{len(rows)} scored outputs, {time.perf_counter() - started:.0f} s ===')
-        print_scores(description, config, rows, methods)
+        print_scores(description, config, rows, list(configs))
+
+
+def unit_configs(description, config, unit: GaugeUnit, number: int, folder: pathlib.Path,
+                 bench_loads: int, train_network: bool) -> dict[str, ContactEstimatorConfig]:
+    """The four estimators of one unit: (a) nominal model, (b) the model on this unit's
+    calibration (a simulated Fig. 4 bench of ``bench_loads`` loads, gripper_sim.calibration_bench,
+    fitted by gauge_calibration.fit_sensitivity), (c) the network trained on this unit's bench
+    data, (d) the decoupled eqs 5.49-5.51."""
+    rng = np.random.default_rng(1000 + number)
+    recording = calibration_bench.record(description, unit,
+                                         calibration_bench.bench_plan(bench_loads, rng),
+                                         seed=number)
+    sensitivity = fit_sensitivity(recording.forces_n, recording.locations_m, recording.strains,
+                                  recording.noise_strain)
+    calibration_file = folder / f'unit{number}_calibration.npz'
+    sensitivity.save(calibration_file)
+    configs = {
+        'nominal': replace(config, method='model'),
+        'calibrated': replace(config, method='model', calibration_file=calibration_file),
+    }
+    if train_network:
+        configs['nn bench'] = replace(config, method='nn',
+                                      model_file=bench_network(description, unit, number, folder))
+    configs['decoupled'] = replace(config, method='decoupled')
+    return configs
+
+
+def bench_network(description, unit: GaugeUnit, number: int, folder: pathlib.Path):
+    """Method "nn" for one unit: the network trained on that unit's bench recordings
+    (gripper_sim.calibration_bench.training_plan, ``NETWORK_BENCH_LOADS`` loads over the whole
+    face, 1-25 N, tangential on half; tared on its unloaded readings) by
+    gripper_estimation.train with its bench defaults; returns the network file."""
+    rng = np.random.default_rng(2000 + number)
+    plan = calibration_bench.training_plan(NETWORK_BENCH_LOADS, rng, description.beam)
+    recording = calibration_bench.record(description, unit, plan, samples_per_load=25,
+                                         seed=5000 + number)
+    network, _ = train(bench_training_data(recording), hidden_units=24,
+                       output_weights=force_z_weights(BENCH_FZ_WEIGHT), seed=number)
+    return network.save(folder / f'unit{number}_network.npz')
 
 
 def units_benchmark(description, units: int, quick: bool, network_ok: bool) -> None:
     """Seeded simulated units (gripper_sim.gauges: placement, gauge factors, Poisson pickup,
-    transverse sensitivity, zero offsets, a contact patch) at the report era's noise, the
-    estimator on its nominal model, tared once with the fingers open."""
-    methods = METHODS if network_ok else METHODS[:2]
+    transverse sensitivity, zero offsets, a contact patch) at the report era's noise, each
+    estimator tared once with the fingers open."""
     scenarios = scenario_set(quick)
     sensor_config = SensorConfig.report_era()
-    config = ContactEstimatorConfig(strain_sigma=sensor_config.strain_noise)
+    config = ContactEstimatorConfig(strain_sigma=sensor_config.strain_noise,
+                                    filter_samples=NOISY_FILTER_SAMPLES)
     started = time.perf_counter()
-    rows = []
-    for unit in range(units):
-        gauges = GaugeUnit.numbered(description.beam, unit)
-        rows += scored_rows(description, scenarios, sensor_config, config, methods, gauges)
-    print(f'=== {units} simulated units, report-era noise ({sensor_config.strain_noise:.2g} '
-          f'strain/sample), nominal model (not calibrated), {len(scenarios)} scenarios each, '
-          f'{len(rows)} scored outputs, {time.perf_counter() - started:.0f} s ===')
-    print_scores(description, config, rows, methods)
-    print('(calibrated model and a network trained on calibration data: not yet; issue 14)\n')
+    with tempfile.TemporaryDirectory() as folder:
+        def configs_of(number):
+            unit = GaugeUnit.numbered(description.beam, number)
+            return unit, unit_configs(description, config, unit, number, pathlib.Path(folder),
+                                      BENCH_LOADS, network_ok)
+        rows = scored_rows(description, scenarios, sensor_config, configs_of, units)
+    labels = list(rows[0][3])
+    print(f'=== {units} simulated units (gripper_sim.gauges), report-era noise '
+          f'({sensor_config.strain_noise:.2g} strain/sample), {len(scenarios)} scenarios each, '
+          f'{len(rows)} scored outputs, {time.perf_counter() - started:.0f} s; calibration: '
+          f'{BENCH_LOADS} bench loads per unit ===')
+    print_scores(description, config, rows, labels)
 
 
-def scored_rows(description, scenarios, sensor_config, config, methods, gauges=None) -> list:
-    """(kind, truth, truth class, {method: result}) of every scored output of the set."""
+def scored_rows(description, scenarios, sensor_config, configs_of, units: int = 0) -> list:
+    """(kind, truth, truth class, {label: result}) of every scored output of the set, on the
+    exact model (``units`` 0: ``configs_of(None)`` gives the configurations) or on units
+    0 .. units-1 (``configs_of(n)`` gives (gauge unit, configurations))."""
     face = FaceExtent.from_params(description.beam)
     grasp_config = GraspConfig()
     rows = []
-    for index, (kind, force, spec) in enumerate(scenarios):
-        estimators = {m: ContactEstimator(replace(config, method=m), description)
-                      for m in methods}
-        for truth, results in run_scenario(description, spec, force, sensor_config, estimators,
-                                           seed=index, gauges=gauges):
-            rows.append((kind, truth, truth_class(face, grasp_config, truth), results))
+    for number in range(units) if units else (None,):
+        gauges, configs = (None, configs_of(None)) if number is None else configs_of(number)
+        for index, (kind, force, spec) in enumerate(scenarios):
+            estimators = {label: ContactEstimator(c, description) for label, c in configs.items()}
+            seed = index if number is None else 10_000 * (number + 1) + index
+            for truth, results in run_scenario(description, spec, force, sensor_config,
+                                               estimators, seed=seed, gauges=gauges):
+                rows.append((kind, truth, truth_class(face, grasp_config, truth), results))
     return rows
 
 
-def print_scores(description, config, rows, methods) -> None:
-    """Holding-force RMS, location RMS per force band, 2-sigma coverage and grasp class."""
+def print_scores(description, config, rows, labels) -> None:
+    """Holding-force RMS, location RMS per force band (proper grasps), tangential-force RMS
+    (tilted), the 2-sigma coverage of the location and holding force, and the grasp class."""
     face = FaceExtent.from_params(description.beam)
     print(f'node config: filter_samples {config.filter_samples}, location_filter_samples '
           f'{config.location_filter_samples}, tangential prior sigma '
           f'{config.tangential_prior_sigma_n} N, significance k '
           f'{config.tangential_significance_k}')
-    header = f'{"method":<10}{"hold RMS N":>11}{"% 25N":>7}'
+    header = f'{"estimator":<11}{"hold RMS N":>11}{"% 25N":>7}'
     header += ''.join(f'{f"loc {lo:.0f}-{hi:.0f}N":>11}' for lo, hi in BANDS_N)
-    header += f'{"in 2sd %":>9}{"class %":>8}  class % by kind'
-    print(header + '   (goal: <= 2 %, <= 1 mm, >= 95 %)')
-    for method in methods:
-        hold_err, loc_err, band_of, within, correct, kinds = [], [], [], [], [], {}
+    header += f'{"F_t RMS N":>10}{"loc 2sd":>8}{"F_z 2sd":>8}{"class %":>8}  class % by kind'
+    print(header + '   (goal: <= 2 %, <= 1 mm above 3 N, 2sd 90-98 %, class >= 95 %)')
+    for label in labels:
+        hold_err, hold_in, loc_err, band_of, within, tangential_err = [], [], [], [], [], []
+        correct, kinds = [], {}
         for kind, truth, expected, results in rows:
-            result = results[method]
+            result = results[label]
             ok = result.grasp == expected
             correct.append(ok)
             kinds.setdefault(kind, []).append(ok)
             if not all(truth.in_contact):
                 continue
-            hold_err.append(result.holding_force_n - truth.holding_force_n)
+            error_n = result.holding_force_n - truth.holding_force_n
+            hold_err.append(error_n)
+            hold_in.append(abs(error_n) <= 2.0 * result.holding_force_stddev_n)
+            if kind == 'tilted':
+                estimated = result.fingers[0].force_n[:2]
+                tangential_err.append(float(np.sum((estimated - truth.force_n[0][:2]) ** 2)))
             if kind != 'proper':
                 continue
             for i in range(2):
@@ -206,19 +286,22 @@ def print_scores(description, config, rows, methods) -> None:
                 error = finger.location_m - true_loc
                 loc_err.append(float(error @ error))
                 band_of.append(truth.holding_force_n)
-                within.append(np.all(np.abs(error) <= 2.0 * finger.location_stddev_m))
+                within.extend(np.abs(error) <= 2.0 * finger.location_stddev_m)
         hold = math.sqrt(np.mean(np.square(hold_err)))
         loc_err, band_of = np.array(loc_err), np.array(band_of)
-        line = f'{method:<10}{hold:>11.3f}{100 * hold / FULL_SCALE_N:>7.2f}'
+        line = f'{label:<11}{hold:>11.3f}{100 * hold / FULL_SCALE_N:>7.2f}'
         for lo, hi in BANDS_N:
             sel = (band_of >= lo) & (band_of < hi)
             value = math.sqrt(np.mean(loc_err[sel])) * 1e3 if np.any(sel) else math.nan
             line += f'{value:>8.2f} mm'
-        line += f'{100 * np.mean(within):>9.1f}{100 * np.mean(correct):>8.1f}  '
+        line += f'{math.sqrt(np.mean(tangential_err)):>10.3f}'
+        line += f'{100 * np.mean(within):>8.1f}{100 * np.mean(hold_in):>8.1f}'
+        line += f'{100 * np.mean(correct):>8.1f}  '
         line += ', '.join(f'{k} {100 * np.mean(v):.0f}' for k, v in kinds.items())
         print(line)
-    print('(in 2sd %: proper-grasp location components within 2 reported stddevs; '
-          'decoupled/nn stddevs cover noise only)\n')
+    print('(F_t: finger 1\'s tangential force on tilted grasps, 0 for estimators that assume '
+          'none; 2sd: components within 2 reported stddevs - location on proper grasps, '
+          'holding force on all; decoupled/nn stddevs cover noise only)\n')
 
 
 def grasp_classes(face, config, force1, loc_face, holding, location_ok, tangential_ok=True,

@@ -50,7 +50,10 @@ def build_parser() -> argparse.ArgumentParser:
     force.add_argument('--level', choices=sorted(LEVELS))
     force.add_argument('--width', type=finite_float, help='expected object width (m)')
     commands.add_parser('stop', help='stop moving and hold')
-    commands.add_parser('tare', help='zero the strain gauges (refused in contact)')
+    commands.add_parser('tare', help='zero the strain gauges when the evidence says the '
+                        'fingers are free (refused in contact or with no evidence)')
+    commands.add_parser('tare-free', help='zero the strain gauges on your word that nothing '
+                        'touches the fingers')
     echo = commands.add_parser('echo', help='print a topic')
     echo.add_argument('topic', choices=['contact', 'state', 'sensors'])
     echo.add_argument('--count', type=int, default=0, help='stop after N messages')
@@ -123,8 +126,8 @@ def run_command(client, args) -> int:
         return report(client.set_force(args.force or 0.0, level, args.width or 0.0))
     if args.command == 'stop':
         return report(client.trigger('stop'))
-    if args.command == 'tare':
-        return report(client.trigger('tare'))
+    if args.command in ('tare', 'tare-free'):
+        return report(client.trigger(args.command.replace('-', '_')))
     if args.command == 'echo':
         client.echo(args.topic, args.count, max(1, args.every), print)
         return 0

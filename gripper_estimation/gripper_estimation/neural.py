@@ -12,9 +12,10 @@ in the report's units, force 0-25 and positions 1-9 on the face with (5, 5) its 
     d_x =  8 / (1 + exp( 1.3 + 11.7 xi1 - 22.6 xi2 + 31.3 xi3)) + 1
 
 *Trainable network*: one hidden tanh layer (Cybenko: one suffices), inputs the eight strains
-standardised, outputs standardised targets, fitted by L-BFGS on mean squared error with an L2
-penalty. Saved as .npz with its scalings, names and metadata; :meth:`OneHiddenLayerNetwork.load`
-raises :class:`ModelFileError` naming the file when it is missing or unreadable.
+standardised, outputs standardised targets, fitted by L-BFGS on mean squared error (optionally
+weighted per output) with an L2 penalty. Saved as .npz with its scalings, names and metadata;
+:meth:`OneHiddenLayerNetwork.load` raises :class:`ModelFileError` naming the file when it is
+missing or unreadable.
 """
 
 from __future__ import annotations
@@ -159,10 +160,15 @@ def fit_network(
     max_iterations: int = 2000,
     seed: int = 0,
     metadata: dict | None = None,
+    output_weights=None,
 ) -> tuple[OneHiddenLayerNetwork, dict]:
     """Fit a one-hidden-layer network by L-BFGS (scipy.optimize.minimize) with analytic gradients.
 
-    Loss = mean over samples and outputs of the squared standardised error + l2 * |W|^2.
+    Loss = mean over samples and outputs of w_j times the squared standardised error of output
+    j, + l2 * |W|^2. ``output_weights`` (O,) are the w_j, scaled to mean 1 (None: all 1, the
+    plain mean). Weights matter where some outputs cannot be fitted well (the contact
+    network's F_y and d_y, SPEC §6's null direction): their error dominates an equal-weight
+    loss, and an output that is easy but wanted precisely (F_z) is left underfit.
     Returns the network and a report dict (initial and final loss, iterations).
     """
     x = np.asarray(inputs, dtype=float)
@@ -171,6 +177,15 @@ def fit_network(
     output_mean, output_scale = y.mean(axis=0), y.std(axis=0) + 1e-30
     xn, yn = (x - input_mean) / input_scale, (y - output_mean) / output_scale
     n_in, n_out, n_samples = x.shape[1], y.shape[1], x.shape[0]
+    if output_weights is None:
+        weights = np.ones(n_out)
+    else:
+        weights = np.asarray(output_weights, dtype=float).reshape(-1)
+        if weights.shape != (n_out,) or not np.all(np.isfinite(weights)) or np.any(weights < 0):
+            raise ValueError(f'output_weights must be {n_out} finite values >= 0, got {weights}')
+        if not np.any(weights > 0):
+            raise ValueError('output_weights must not all be zero')
+        weights = weights / weights.mean()
     rng = np.random.default_rng(seed)
     shapes = [(hidden_units, n_in), (hidden_units,), (n_out, hidden_units), (n_out,)]
     sizes = [int(np.prod(s)) for s in shapes]
@@ -186,11 +201,12 @@ def fit_network(
         w1, b1, w2, b2 = unpack(p)
         hidden = np.tanh(xn @ w1.T + b1)
         error = hidden @ w2.T + b2 - yn
+        weighted = weights * error
         scale = 2.0 / (n_samples * n_out)
-        loss = np.sum(error * error) / (n_samples * n_out) + l2_penalty * (
+        loss = np.sum(weighted * error) / (n_samples * n_out) + l2_penalty * (
             np.sum(w1**2) + np.sum(w2**2)
         )
-        d_out = scale * error
+        d_out = scale * weighted
         g_w2 = d_out.T @ hidden + 2.0 * l2_penalty * w2
         g_b2 = d_out.sum(axis=0)
         d_hidden = (d_out @ w2) * (1.0 - hidden * hidden)

@@ -8,6 +8,7 @@ import time
 import pytest
 
 from gripper_control.modes import Refusal
+from gripper_estimation.tare import TareEvidence
 from gripper_msgs.msg import GripperState
 from support.processes import executable, wait_until
 
@@ -68,6 +69,23 @@ def test_set_opening_moves_and_refusals_are_shown(ros, suite):
     refused = gripper('set-opening', '0.5')
     assert refused.returncode == 1
     assert f'{Refusal.OUT_OF_STROKE}: ' in refused.stderr
+
+
+def test_tare_and_tare_free(ros, suite):
+    """With the fingers at 6 cm (the open quarter of the stroke, nothing between them) `tare`
+    is accepted on the opening's evidence; `tare-free` on the user's word; each says which."""
+    states = ros.subscribe(GripperState, f'{NAMESPACE}/state', 10)
+    assert gripper('set-opening', '0.06').returncode == 0
+    states.wait_for(lambda m: m.at_target and abs(m.opening - 0.06) < 5e-4, 20.0, 'at 6 cm')
+    # The tare judges its last 200 readings: accepted once all of them are at the open end
+    # (a refusal changes nothing, so asking again is safe).
+    replies = []
+    wait_until(lambda: replies.append(gripper('tare')) or replies[-1].returncode == 0, 20.0,
+               'tare accepted with the fingers open')
+    assert f'{TareEvidence.FREE_BY_OPENING}: ' in replies[-1].stdout, replies[-1].stdout
+    result = gripper('tare-free')
+    assert result.returncode == 0, result.stderr
+    assert f'{TareEvidence.FREE_BY_USER}: ' in result.stdout, result.stdout
 
 
 def test_echo_prints_messages(suite):
