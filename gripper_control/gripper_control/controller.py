@@ -36,7 +36,7 @@ from gripper_control.time_optimal import PlantModel, VoltageRamp
 from gripper_description.description import GripperDescription
 from gripper_driver.calibration import CalibratedSample
 from gripper_estimation.beam import BeamSections, finger_holding_forces_n
-from gripper_estimation.tare import ZeroTracker
+from gripper_estimation.tare import FreedomMonitor, FreeOpening, ZeroTracker
 
 
 @dataclass(frozen=True)
@@ -228,6 +228,11 @@ class GripperController:
         self.contact_time_constant_s = contact_filter_time_constant_s
         self._fast_forces: np.ndarray | None = None
         self.force_zero = ZeroTracker(self.config.force_zero, channels=2)
+        # The evidence that the fingers are free (the open quarter of the stroke, or motion
+        # with flat forces): the start-up zero of gauges whose offsets read as newtons.
+        self.freedom = FreedomMonitor(
+            self.config.force_zero, FreeOpening.of(self.config.force_zero, description.stroke,
+                                                   None), 0.0)
         self.time_s = 0.0
         self._filtered_forces: np.ndarray | None = None
         self._last_key: tuple | None = None
@@ -400,12 +405,28 @@ class GripperController:
         return None
 
     def _track_force_zero(self, m: Measurement, estimate: Estimate) -> None:
-        """Let the force zeros follow the gauges' drift while the fingers are free: no grasp
-        under way and neither finger above half the approach's contact threshold."""
-        free = self.supervisor.mode in (Mode.IDLE, Mode.POSITIONING, Mode.APPROACHING) and \
-            estimate.contact_force_n < 0.5 * self.config.approach_contact_threshold_n
-        self.force_zero.track(m.stamp_s, np.asarray(m.finger_forces_n, dtype=float),
-                              any_contact=not free)
+        """The fingers' force zeros (as the estimator's gauge zeros, gripper_estimation.tare).
+
+        Idle or positioning, and evidence that the fingers are free (the opening in the open
+        quarter of the stroke, or motion with flat forces): the start-up zero while it is not
+        done (zero offsets of tens of microstrain read as tens of newtons; a gripper that
+        starts in contact has no such evidence and keeps the nominal zero), then fast
+        tracking. Otherwise, with neither finger above half the approach's contact
+        threshold, the slow drift tracking."""
+        raw = np.asarray(m.finger_forces_n, dtype=float)
+        self.freedom.observe(m.opening_m, raw)
+        ungrasped = self.supervisor.mode in (Mode.IDLE, Mode.POSITIONING, Mode.APPROACHING)
+        # not while approaching an object: its first touch must not be zeroed away
+        free_by = self.freedom.free_by if self.supervisor.mode in (Mode.IDLE,
+                                                                   Mode.POSITIONING) else None
+        if free_by is not None and not self.force_zero.startup_done:
+            self.force_zero.startup(m.stamp_s, raw, free_by)
+            return
+        if not self.force_zero.startup_done:
+            self.force_zero.startup_pause()
+        free = ungrasped and (free_by is not None or estimate.contact_force_n
+                              < 0.5 * self.config.approach_contact_threshold_n)
+        self.force_zero.track(m.stamp_s, raw, any_contact=not free, fast=free_by is not None)
 
     def _filter_forces(self, m: Measurement, dt_s: float) -> None:
         """First-order low-passes of the fingers' forces, less their zeros:
