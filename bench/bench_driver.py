@@ -28,7 +28,6 @@ import time
 from common import (
     REPO,
     Diagnostics,
-    Launcher,
     SensorStats,
     cpu_seconds,
     load_note,
@@ -40,6 +39,7 @@ from common import (
 from diagnostic_msgs.msg import DiagnosticArray
 
 from gripper_msgs.msg import SensorReadings
+from support.processes import Launcher
 from support.ros_client import RosClient
 from support.suite import VirtualDevice
 

@@ -38,7 +38,6 @@ from dataclasses import dataclass, field
 
 from common import (
     Diagnostics,
-    Launcher,
     RecordingLauncher,
     ResourceSampler,
     SensorStats,
@@ -61,7 +60,7 @@ from gripper_msgs.msg import (
     SimGroundTruth,
 )
 from gripper_msgs.srv import SetForce, SetOpening
-from support.processes import wait_until
+from support.processes import Launcher, wait_until
 from support.ros_client import RosClient
 from support.safety_monitor import SafetyMonitor
 from support.suite import VirtualDevice, start_suite

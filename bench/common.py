@@ -19,7 +19,7 @@ if str(REPO / 'tests') not in sys.path:
 
 from gripper_common.stamps import stamp_s  # noqa: E402
 from gripper_common.transport import use_suite_transport  # noqa: E402
-from support.processes import Launcher, ManagedProcess  # noqa: E402,F401
+from support.processes import ManagedProcess  # noqa: E402
 
 CLOCK_TICKS = os.sysconf('SC_CLK_TCK')
 PAGE_KB = os.sysconf('SC_PAGE_SIZE') // 1024
