@@ -72,6 +72,8 @@ class CalibratedSolution:
     significant: bool            # the ML tangential force differs from zero
     significance: float          # sqrt(chi2 with F_t = 0 - chi2 of the ML fit), 2 dof
     chi2: float                  # the ML fit's sum of squared normalised residuals (1 dof)
+    ml: np.ndarray               # (7,) the ML fit, and the fit with F_t = 0: warm starts
+    untilted: np.ndarray         # for the next window (:meth:`CalibratedSolver.solve`)
 
 
 class CalibratedSolver:
@@ -197,16 +199,23 @@ class CalibratedSolver:
         chi2 = float(np.sum((eps - predicted) ** 2 * weight))
         return theta, covariance, chi2
 
-    def solve(self, strain, scale: float = 1.0, start=None) -> CalibratedSolution:
+    def solve(self, strain, scale: float = 1.0, start=None,
+              previous: CalibratedSolution | None = None) -> CalibratedSolution:
         """The contact of both fingers in contact from the eight strains (see module);
         ``scale`` multiplies the variances (1 / samples averaged), ``start`` a theta to
-        iterate from (the nominal solver's root; None: :meth:`start`)."""
+        iterate from (the nominal solver's root; None: :meth:`start`); ``previous`` the
+        solution of the window before (the same contact): its fits are the starts, which
+        keeps the root and takes one or two iterations."""
         eps = np.asarray(strain, dtype=float)
-        first = self.start(eps) if start is None else np.asarray(start, dtype=float)
+        if previous is not None:
+            first, untilted = previous.ml, previous.untilted
+        else:
+            first = self.start(eps) if start is None else np.asarray(start, dtype=float)
+            untilted = first.copy()
+            untilted[0:2] = 0.0
         ml, ml_cov, chi2 = self._fit(eps, first, scale, 0.0)
-        untilted = first.copy()
-        untilted[0:2] = 0.0
-        _, _, chi2_untilted = self._fit(eps, untilted, scale, 1.0 / NO_TANGENTIAL_SIGMA_N ** 2)
+        untilted, _, chi2_untilted = self._fit(eps, untilted, scale,
+                                               1.0 / NO_TANGENTIAL_SIGMA_N ** 2)
         significance = float(math.sqrt(max(chi2_untilted - chi2, 0.0)))
         significant = significance > self.significance_k
         if significant or self.prior_precision == 0.0:
@@ -214,4 +223,5 @@ class CalibratedSolver:
         else:
             theta, cov, _ = self._fit(eps, ml, scale, self.prior_precision)
         return CalibratedSolution(theta=theta, stddev=np.sqrt(np.diag(cov)),
-                                  significant=significant, significance=significance, chi2=chi2)
+                                  significant=significant, significance=significance, chi2=chi2,
+                                  ml=ml, untilted=untilted)

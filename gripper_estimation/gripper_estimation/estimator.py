@@ -276,6 +276,7 @@ class ContactEstimator:
         self._short = RunningWindow(self.config.filter_samples, GAUGE_COUNT)
         self._long = RunningWindow(self.config.location_filter_samples, GAUGE_COUNT)
         self._long_contact: tuple[bool, bool] = (False, False)  # the state _long started in
+        self._calibrated_previous = None  # the calibrated fit of the last long window
         self._previous: np.ndarray | None = None
         self._same_count = np.zeros(GAUGE_COUNT, dtype=int)
         self._last_result: ContactResult | None = None
@@ -514,11 +515,15 @@ class ContactEstimator:
         gauges given that tangential load."""
         calibrated = self.calibrated
         if calibrated.front_forces(eps_long).force_z_n <= 0.0:  # window just restarted
+            self._calibrated_previous = None
             short = calibrated.front_forces(eps, 1.0 / n_short)
             self._mismatch_n = float(short.finger_force_z_n[0] - short.finger_force_z_n[1])
             return self._no_location_yet(short.force_z_n, short.force_z_stddev_n, short.chi2)
-        nominal = self.solver.solve(eps_long.tolist(), 1.0 / n_long)
-        sol = calibrated.solve(eps_long, 1.0 / n_long, start=nominal.theta)
+        previous = self._calibrated_previous if n_long > 1 else None  # the same window
+        start = None if previous is not None else self.solver.solve(eps_long.tolist(),
+                                                                    1.0 / n_long).theta
+        sol = calibrated.solve(eps_long, 1.0 / n_long, start=start, previous=previous)
+        self._calibrated_previous = sol
         short = calibrated.front_forces(eps, 1.0 / n_short, known=sol.theta)
         self._mismatch_n = float(short.finger_force_z_n[0] - short.finger_force_z_n[1])
         fx, fy, _, dx1, dy1, dx2, dy2 = sol.theta
