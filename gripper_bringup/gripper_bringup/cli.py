@@ -50,7 +50,10 @@ def build_parser() -> argparse.ArgumentParser:
     force.add_argument('--level', choices=sorted(LEVELS))
     force.add_argument('--width', type=finite_float, help='expected object width (m)')
     commands.add_parser('stop', help='stop moving and hold')
-    commands.add_parser('tare', help='zero the strain gauges (refused in contact)')
+    commands.add_parser('tare', help='zero the strain gauges when the evidence says the '
+                        'fingers are free (refused in contact or with no evidence)')
+    commands.add_parser('tare-free', help='zero the strain gauges on your word that nothing '
+                        'touches the fingers')
     echo = commands.add_parser('echo', help='print a topic')
     echo.add_argument('topic', choices=['contact', 'state', 'sensors'])
     echo.add_argument('--count', type=int, default=0, help='stop after N messages')
@@ -59,6 +62,11 @@ def build_parser() -> argparse.ArgumentParser:
     demo = commands.add_parser('demo', help='bring the suite up on the virtual device and run a '
                                'scripted grasping session')
     demo.add_argument('--figure', default='out/demo.png', help='figure of the run (PNG)')
+    calibrate = commands.add_parser(
+        'calibrate', help='fit the gauges\' sensitivity to a bench recording with known loads '
+        '(no suite needed); writes the estimator\'s calibration_file')
+    calibrate.add_argument('recording', help='.npz: forces_n, locations_m, strains, noise_strain')
+    calibrate.add_argument('--out', required=True, help='calibration file to write (.npz)')
     record = commands.add_parser('record', help='record the suite\'s topics to MCAP')
     record.add_argument('file')
     record.add_argument('--duration', type=finite_float, default=0.0,
@@ -83,6 +91,8 @@ def main(argv: list[str] | None = None) -> None:
 
         from gripper_bringup.demo import run_demo
         sys.exit(run_demo(pathlib.Path(args.figure)))
+    if args.command == 'calibrate':
+        sys.exit(run_calibrate(args.recording, args.out))
     if args.command == 'set-force' and (args.force is None) == (args.level is None):
         parser.error('give a force in N or --level low|medium|high (one of them)')
     from gripper_bringup.cli_client import SuiteClient, SuiteNotRunning
@@ -96,6 +106,18 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(0)
 
 
+def run_calibrate(recording: str, out: str) -> int:
+    """``gripper calibrate``: ROS-free, on files (exit 1 with the reason when refused)."""
+    from gripper_description.description import GripperDescription
+    from gripper_estimation.gauge_calibration import calibrate_recording
+    try:
+        print(calibrate_recording(recording, out, GripperDescription.default().beam))
+    except ValueError as error:      # CalibrationRefused is one
+        print(f'calibration refused: {error}', file=sys.stderr)
+        return EXIT_REFUSED
+    return 0
+
+
 def run_command(client, args) -> int:
     if args.command == 'set-opening':
         return report(client.set_opening(args.opening))
@@ -104,8 +126,8 @@ def run_command(client, args) -> int:
         return report(client.set_force(args.force or 0.0, level, args.width or 0.0))
     if args.command == 'stop':
         return report(client.trigger('stop'))
-    if args.command == 'tare':
-        return report(client.trigger('tare'))
+    if args.command in ('tare', 'tare-free'):
+        return report(client.trigger(args.command.replace('-', '_')))
     if args.command == 'echo':
         client.echo(args.topic, args.count, max(1, args.every), print)
         return 0

@@ -1,19 +1,26 @@
 """ContactEstimator: the combining core behind the contact_estimator node (ROS-free).
 
 Per sample: validate the eight strains (NaN/inf, saturated, stuck gauge), subtract the tare
-offsets, average over two windows at the sensor rate, detect contact per finger on F_z
-(eq. 4.45) with hysteresis, then estimate by ``method``:
+offsets, average over two windows at the sensor rate, detect contact per finger as a rise of
+F_z (eq. 4.45) against the free reference with hysteresis, then estimate by ``method``:
 
 - "model": both fingers touching, :class:`inverse.ContactSolver`: the full inverse of
-  eqs 4.34-4.44 when the tangential force is significant (Mahalanobis distance of the ML F_t
-  from zero above ``tangential_significance_k``), otherwise the MAP estimate under the
-  tangential prior N(0, ``tangential_prior_sigma_n``^2), which is far better conditioned in d_y;
+  eqs 4.34-4.44 when the tangential force is significant (the side gauges' Mahalanobis
+  distance from what F_t = 0 predicts above ``tangential_significance_k``), otherwise the MAP
+  estimate under the tangential prior N(0, ``tangential_prior_sigma_n``^2), which is far
+  better conditioned in d_y;
+  With a ``calibration_file`` (:mod:`gauge_calibration`, fitted on a bench) the same
+  decision runs on the calibrated gauge model (:mod:`calibrated_inverse`), started from the
+  nominal solver's root, and the holding force is the calibrated eq. 4.45 given the long
+  window's tangential load; the offsets stay the tare's;
 - "decoupled": eqs 4.45 and 5.49-5.51 per finger, F_x = F_y = 0 assumed (:mod:`single_finger`);
 - "nn": the trained one-hidden-layer network (:mod:`neural`).
 
 One finger touching: that finger's F_z (eq. 4.45) and, under the assumption F_x = F_y = 0,
 its location, marked ``location_valid=False`` and ``location_assumed=True``. The grasp is
-classified by :mod:`grasp`; zero drift is tracked out of contact by :mod:`tare`.
+classified by :mod:`grasp`. The zero offsets (:mod:`tare`) are the free reference: set by the
+start-up zero (the first second with the fingers free by the opening or by motion) or a tare
+judged on that evidence, and tracked while no finger touches.
 Locations are reported face-centred: x = d_x, y = d_y - face_centre_y_m.
 
 Two windows (moving averages of the raw strains). The holding force, contact detection and
@@ -33,14 +40,24 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gripper_common.reasons import coded
 from gripper_description.description import GAUGE_COUNT, GripperDescription
 from gripper_estimation.beam import BeamSections, finger2_force, finger_holding_forces_n
+from gripper_estimation.calibrated_inverse import CalibratedSolver
 from gripper_estimation.contact_detection import ContactDetectionConfig, ContactDetector
+from gripper_estimation.gauge_calibration import GaugeSensitivity
 from gripper_estimation.grasp import FingerContactView, GraspClass, GraspConfig, classify_grasp
 from gripper_estimation.inverse import ContactSolver, FaceExtent
 from gripper_estimation.neural import DEFAULT_MODEL_FILE, OneHiddenLayerNetwork
 from gripper_estimation.single_finger import single_finger_estimate
-from gripper_estimation.tare import TareConfig, ZeroTracker
+from gripper_estimation.tare import (
+    FreedomMonitor,
+    FreeOpening,
+    TareConfig,
+    TareEvidence,
+    ZeroTracker,
+    judge_tare,
+)
 from gripper_estimation.windows import RunningWindow
 
 METHODS = ('model', 'decoupled', 'nn')
@@ -69,9 +86,12 @@ class ContactEstimatorConfig:
     500 Hz); ``tangential_prior_sigma_n``: sigma of the gaussian prior on F_x, F_y of method
     "model" (small: proper grasps dominate; inf = no prior, the plain full inverse);
     ``tangential_significance_k``: the ML tangential force counts as present (tilt check, full
-    inverse reported) when its Mahalanobis distance from zero exceeds this;
+    inverse reported) when the side gauges' Mahalanobis distance from what F_t = 0 predicts
+    exceeds this;
     ``location_min_force_n`` / ``location_max_stddev_m``: below / above them a location is
-    reported but not valid; ``model_file``: network for method "nn".
+    reported but not valid; ``model_file``: network for method "nn";
+    ``calibration_file``: a gauge calibration (:meth:`GaugeSensitivity.save`) for method
+    "model" (None: the report's nominal coefficients).
     """
 
     method: str = 'model'
@@ -87,6 +107,7 @@ class ContactEstimatorConfig:
     location_min_force_n: float = 1.0
     location_max_stddev_m: float = 0.002
     model_file: pathlib.Path = DEFAULT_MODEL_FILE
+    calibration_file: pathlib.Path | None = None
 
     def check(self) -> str | None:
         """Why this configuration is unusable (naming the field and bound), or None."""
@@ -159,6 +180,7 @@ class EstimatorDiagnostics:
     invalid_samples: int
     last_invalid_reason: str
     tare_stamp_s: float | None
+    free_reference: str | None = None  # how the zero was last set on a free state
 
 
 def _finger(in_contact, force, force_sd, location, location_sd, tangential, valid, assumed=False):
@@ -228,19 +250,33 @@ class ContactEstimator:
             self.config.tangential_prior_sigma_n,
             self.config.tangential_significance_k,
         )
+        self.calibrated = (
+            CalibratedSolver.without_offsets(
+                GaugeSensitivity.load(self.config.calibration_file), self.config.strain_sigma,
+                self.config.tangential_prior_sigma_n, self.config.tangential_significance_k)
+            if self.config.calibration_file is not None
+            else None
+        )
         fz_var = self.solver.front_covariance[0][0]
         self._holding_unit_sd = math.sqrt(fz_var)
         # sd of one finger's eq. 4.45 per sample, and of the two fingers' difference
         k = self.sections.bending_n_m / self.sections.d12_m
         self._finger_fz_unit_sd = k * math.sqrt(2.0) * self.config.strain_sigma
         self._pair_estimate = {
-            'model': self._model, 'decoupled': self._decoupled, 'nn': self._network
+            'model': self._model if self.calibrated is None else self._calibrated_model,
+            'decoupled': self._decoupled, 'nn': self._network
         }[self.config.method]
-        self.detector = ContactDetector(self.config.contact)
+        self.detector = ContactDetector(self.config.contact, self._finger_fz_unit_sd,
+                                        self.config.filter_samples)
         self.zero = ZeroTracker(self.config.tare)
+        self.freedom = FreedomMonitor(
+            self.config.tare,
+            FreeOpening.of(self.config.tare, description.stroke, self.config.grasp.object_width_m),
+            self._finger_fz_unit_sd)
         self._short = RunningWindow(self.config.filter_samples, GAUGE_COUNT)
         self._long = RunningWindow(self.config.location_filter_samples, GAUGE_COUNT)
         self._long_contact: tuple[bool, bool] = (False, False)  # the state _long started in
+        self._calibrated_previous = None  # the calibrated fit of the last long window
         self._previous: np.ndarray | None = None
         self._same_count = np.zeros(GAUGE_COUNT, dtype=int)
         self._last_result: ContactResult | None = None
@@ -299,10 +335,10 @@ class ContactEstimator:
         self.zero.record(raw)
         self._short.append(raw)
         mean_raw = self._short.mean()
+        contact = self._zero_and_detect(float(stamp_s), mean_raw, opening_m)
         eps = mean_raw - self.zero.offsets
-        fz = finger_holding_forces_n(self.sections, eps)
-        contact = self.detector.update(fz)
-        self.zero.track(stamp_s, mean_raw, contact[0] or contact[1])
+        fz = (finger_holding_forces_n(self.sections, eps) if self.calibrated is None
+              else self.calibrated.front_forces(eps).finger_force_z_n)
         if contact != self._long_contact:  # restart the location window at every change
             self._long.reset()
             self._long_contact = contact
@@ -320,12 +356,35 @@ class ContactEstimator:
         return result
 
     def tare(self) -> tuple[bool, str]:
-        """Zero the gauges on the last readings; refused with a reason while in contact."""
-        ok, message = self.zero.tare(self._stamp_s, tuple(self.detector.in_contact))
-        if ok:
-            self._short.reset()
-            self._long.reset()
-        return ok, message
+        """Zero the gauges on the last ``window_samples`` readings if the evidence says the
+        fingers are free (:func:`tare.judge_tare`); (ok, ``"<code>: <text>"``): a
+        :class:`tare.TareEvidence` naming the evidence, or a :class:`tare.TareRefusal`
+        (in contact, too few readings, no evidence) with the reason."""
+        return self._tare(user_word=False)
+
+    def tare_free(self) -> tuple[bool, str]:
+        """Zero the gauges on the user's word that no finger touches, whatever the evidence
+        (refused only with too few readings)."""
+        return self._tare(user_word=True)
+
+    def _tare(self, user_word: bool) -> tuple[bool, str]:
+        needed = self.config.tare.window_samples
+        verdict, text = judge_tare(
+            readings=self.zero.window_readings, needed=needed, window=self.freedom.window(),
+            free_opening=self.freedom.free_opening, referenced=self.detector.referenced,
+            in_contact=self.detector.in_contact, rise_n=self.detector.rise_n,
+            on_threshold_n=self.detector.on_n,
+            reference=self.zero.reference, user_word=user_word)
+        if not isinstance(verdict, TareEvidence):
+            return False, coded(verdict, text)
+        used = self.zero.zero_on_window(
+            self._stamp_s, f'the tare at t={self._stamp_s:.2f} s ({verdict.value})')
+        self.detector.set_reference(finger_holding_forces_n(self.sections, self.zero.offsets),
+                                    samples=self.zero.reference_samples)
+        self.detector.reset()
+        self._short.reset()
+        self._long.reset()
+        return True, coded(verdict, f'tared on {used} readings: fingers free by {text}')
 
     def diagnostics(self) -> EstimatorDiagnostics:
         return EstimatorDiagnostics(
@@ -337,7 +396,39 @@ class ContactEstimator:
             invalid_samples=self._invalid_samples,
             last_invalid_reason=self._last_invalid_reason,
             tare_stamp_s=self.zero.tare_stamp_s,
+            free_reference=self.zero.reference,
         )
+
+    # The free reference and contact ------------------------------------------------------
+
+    def _zero_and_detect(self, stamp_s: float, mean_raw: np.ndarray,
+                         opening_m: float | None) -> tuple[bool, bool]:
+        """One sample of the zero and of contact detection (:mod:`tare`).
+
+        The evidence first (the opening, the motion window); while the start-up zero is not
+        done, a sample with the fingers free by the opening or by motion goes into it. Contact
+        is then a rise of F_z (eq. 4.45 of the short window) against the free reference, F_z
+        of the zero offsets. Last, the tracker: fast while free by the opening or by motion,
+        slow while only the reference says free, not at all without a reference, during the
+        start-up zero or while a finger touches or a force changed with the opening."""
+        force_raw_n = finger_holding_forces_n(self.sections, mean_raw)
+        self.freedom.observe(opening_m, force_raw_n)
+        touching = self.detector.referenced and (self.detector.in_contact[0]
+                                                 or self.detector.in_contact[1])
+        free_by = None if touching else self.freedom.free_by
+        starting = free_by is not None and not self.zero.startup_done
+        if starting:
+            self.zero.startup(stamp_s, mean_raw, free_by)
+        elif not self.zero.startup_done:
+            self.zero.startup_pause()
+        self.detector.set_reference(finger_holding_forces_n(self.sections, self.zero.offsets),
+                                    referenced=self.zero.referenced,
+                                    samples=self.zero.reference_samples)
+        contact = self.detector.update(force_raw_n)
+        hold = (starting or not self.zero.referenced or contact[0] or contact[1]
+                or self.freedom.moving_contact)
+        self.zero.track(stamp_s, mean_raw, any_contact=hold, fast=free_by is not None)
+        return contact
 
     # Cases -------------------------------------------------------------------------------
 
@@ -418,6 +509,47 @@ class ContactEstimator:
             model_name='single-finger model (F_x = F_y = 0 assumed)',
         )
 
+    def _calibrated_model(self, eps, n_short, eps_long, n_long) -> PairEstimate:
+        """Method "model" on a calibration: the nominal solver's root refined on the
+        calibrated model (long window), the holding force from the short window's front
+        gauges given that tangential load."""
+        calibrated = self.calibrated
+        if calibrated.front_forces(eps_long).force_z_n <= 0.0:  # window just restarted
+            self._calibrated_previous = None
+            short = calibrated.front_forces(eps, 1.0 / n_short)
+            self._mismatch_n = float(short.finger_force_z_n[0] - short.finger_force_z_n[1])
+            return self._no_location_yet(short.force_z_n, short.force_z_stddev_n, short.chi2)
+        previous = self._calibrated_previous if n_long > 1 else None  # the same window
+        start = None if previous is not None else self.solver.solve(eps_long.tolist(),
+                                                                    1.0 / n_long).theta
+        sol = calibrated.solve(eps_long, 1.0 / n_long, start=start, previous=previous)
+        self._calibrated_previous = sol
+        short = calibrated.front_forces(eps, 1.0 / n_short, known=sol.theta)
+        self._mismatch_n = float(short.finger_force_z_n[0] - short.finger_force_z_n[1])
+        fx, fy, _, dx1, dy1, dx2, dy2 = sol.theta
+        sd = sol.stddev
+        return PairEstimate(
+            force1_n=np.array([fx, fy, short.force_z_n]),
+            force_stddev_n=np.array([sd[0], sd[1], short.force_z_stddev_n]),
+            locations_m=((dx1, dy1), (dx2, dy2)),
+            location_stddevs_m=((sd[3], sd[4]), (sd[5], sd[6])),
+            residual=short.chi2,
+            tangential_valid=True,
+            tangential_significant=bool(sol.significant),
+        )
+
+    def _no_location_yet(self, force_z_n, holding_sd, residual) -> PairEstimate:
+        """The holding force alone, while the long window is too young to place the contact."""
+        return PairEstimate(
+            force1_n=np.array([0.0, 0.0, force_z_n]),
+            force_stddev_n=np.array([math.inf, math.inf, holding_sd]),
+            locations_m=(np.array([0.0, self.face.centre_y_m]),) * 2,  # face centres
+            location_stddevs_m=(np.full(2, np.inf),) * 2,
+            residual=residual,
+            tangential_valid=False,
+            tangential_significant=False,
+        )
+
     def _model(self, eps, n_short, eps_long, n_long) -> PairEstimate:
         """Method "model": holding force from the short window, the rest from the long one."""
         solver = self.solver
@@ -427,15 +559,7 @@ class ContactEstimator:
         holding_sd = self._holding_unit_sd / math.sqrt(n_short)
         long = eps_long.tolist()
         if solver.front_fit(long, 1.0).force_z_n <= 0.0:  # window just restarted, noisy sample
-            return PairEstimate(
-                force1_n=np.array([0.0, 0.0, short.force_z_n]),
-                force_stddev_n=np.array([math.inf, math.inf, holding_sd]),
-                locations_m=(np.zeros(2), np.zeros(2) + self.face.centre_y_m),
-                location_stddevs_m=(np.full(2, np.inf),) * 2,
-                residual=short.chi2,
-                tangential_valid=False,
-                tangential_significant=False,
-            )
+            return self._no_location_yet(short.force_z_n, holding_sd, short.chi2)
         sol = solver.solve(long, 1.0 / n_long)
         fx, fy, _, dx1, dy1, dx2, dy2 = sol.theta
         sd = sol.stddev

@@ -1,0 +1,105 @@
+"""The inverse on a calibrated gauge model (gripper_estimation.calibrated_inverse)."""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from gripper_estimation.beam import BeamSections
+from gripper_estimation.calibrated_inverse import CalibratedSolver
+from gripper_estimation.gauge_calibration import GaugeSensitivity, fit_sensitivity
+from gripper_estimation.inverse import ContactSolver
+from gripper_sim.gauges import GaugeImperfections, GaugeUnit
+
+SIGMA = 0.2e-6
+
+
+def _own(force1) -> np.ndarray:
+    fx, fy, fz = force1
+    return np.array([[fx, fy, fz], [fx, -fy, fz]])
+
+
+CASES = [  # finger 1's force (N), both contact points (d_x, d_y) (m)
+    ((0.0, 0.0, 12.0), ((0.0, 0.025), (0.0, 0.025))),
+    ((0.0, 0.0, 5.0), ((2e-3, 0.031), (-2e-3, 0.019))),
+    ((1.5, 0.0, 15.0), ((1e-3, 0.025), (-1e-3, 0.025))),
+]
+TILTED = ((1.5, -2.0, 15.0), ((1e-3, 0.021), (-1e-3, 0.029)))
+
+
+@pytest.mark.parametrize('force1, locations', CASES)
+def test_nominal_sensitivity_gives_back_the_contact(description, force1, locations):
+    sensitivity = GaugeSensitivity.nominal(description.beam)
+    strains = sensitivity.strains(_own(force1), np.array(locations))
+    solution = CalibratedSolver(sensitivity, SIGMA).solve(strains)
+    expected = [*force1, *locations[0], *locations[1]]
+    # a tangential load is significant and reported (ML); none gives the MAP at F_t = 0
+    assert solution.significant == (np.hypot(*force1[:2]) > 0.0)
+    np.testing.assert_allclose(solution.theta, expected, rtol=0, atol=1e-6)
+    assert np.all(np.isfinite(solution.stddev)) and np.all(solution.stddev > 0.0)
+
+
+def test_a_calibrated_unit_is_read_right_where_the_nominal_model_is_not(description):
+    spread = dataclasses.replace(GaugeImperfections(), patch_radius_m=0.0)
+    unit = GaugeUnit.draw(description.beam, spread, np.random.default_rng(11))
+    rng = np.random.default_rng(12)
+    fz = rng.uniform(3.0, 25.0, 60)
+    tangential = rng.uniform(-1.5, 1.5, (60, 2))
+    forces = np.stack([np.column_stack([tangential, fz]),
+                       np.column_stack([tangential * (1, -1), fz])], axis=1)
+    locations = np.stack([rng.uniform([-4e-3, 0.015], [4e-3, 0.035], (60, 2))
+                          for _ in range(2)], axis=1)
+    readings = np.array([unit.strains(f, loc) for f, loc in zip(forces, locations, strict=True)])
+    fitted = fit_sensitivity(forces, locations, readings, 1e-9)
+    force1, points = (1.0, -1.2, 14.0), np.array([[1e-3, 0.021], [-1e-3, 0.029]])
+    strains = unit.strains(_own(force1), points)
+    calibrated = CalibratedSolver(fitted, SIGMA).solve(strains).theta
+    np.testing.assert_allclose(calibrated[:3], force1, atol=0.02)
+    np.testing.assert_allclose(calibrated[3:], points.reshape(-1), atol=0.05e-3)
+    nominal = CalibratedSolver(GaugeSensitivity.nominal(description.beam), SIGMA).solve(strains)
+    assert np.max(np.abs(nominal.theta[3:] - points.reshape(-1))) > 0.5e-3, \
+        'the uncalibrated model misplaces the contact on this unit'
+
+
+def test_tilted_load_at_unequal_heights_from_the_nominal_root(description):
+    """Eqs 4.34-4.44 under SPEC's ruling have two exact roots here; started from F_t = 0
+    Gauss-Newton may find the far one, from the nominal solver's choice it finds the load."""
+    force1, locations = TILTED
+    sensitivity = GaugeSensitivity.nominal(description.beam)
+    strains = sensitivity.strains(_own(force1), np.array(locations))
+    nominal = ContactSolver(BeamSections.from_params(description.beam), SIGMA).solve(
+        strains.tolist())
+    solution = CalibratedSolver(sensitivity, SIGMA).solve(strains, start=nominal.theta)
+    assert solution.significant
+    np.testing.assert_allclose(solution.theta, [*force1, *locations[0], *locations[1]],
+                               rtol=0, atol=1e-6)
+
+
+def test_significance_is_a_test_on_the_data(description):
+    """On the estimator's 250-sample window: no tangential load gives a likelihood ratio
+    against F_t = 0 of noise size (not significant); 0.5 N of F_x at 10 N is far beyond it.
+    (At a centred grasp F_x reaches the gauges mostly through eps_4 - eps_8, one sample
+    does not show it.)"""
+    sensitivity = GaugeSensitivity.nominal(description.beam)
+    rng = np.random.default_rng(3)
+    solver = CalibratedSolver(sensitivity, SIGMA)
+    window = 250
+    points = np.array(((0.0, 0.025), (0.0, 0.025)))
+    quiet = [solver.solve(sensitivity.strains(_own((0.0, 0.0, 10.0)), points)
+                          + rng.normal(0.0, SIGMA / np.sqrt(window), 8), 1.0 / window)
+             for _ in range(20)]
+    assert not any(s.significant for s in quiet)
+    assert max(s.significance for s in quiet) < 4.0
+    tilted = solver.solve(sensitivity.strains(_own((0.5, 0.0, 10.0)), points), 1.0 / window)
+    assert tilted.significant and tilted.significance > 10.0
+
+
+def test_the_calibration_residual_is_a_noise_floor(description):
+    """A window's noise falls with its length; the model error the bench measured does not."""
+    sensitivity = GaugeSensitivity.nominal(description.beam)
+    floored = dataclasses.replace(sensitivity, residual_rms=np.full(8, 0.05e-6))
+    np.testing.assert_allclose(CalibratedSolver(sensitivity, SIGMA).variances(1e-6),
+                               SIGMA ** 2 * 1e-6)
+    np.testing.assert_allclose(CalibratedSolver(floored, SIGMA).variances(1e-6),
+                               0.05e-6 ** 2 + SIGMA ** 2 * 1e-6)
