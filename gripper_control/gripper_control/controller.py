@@ -407,8 +407,8 @@ class GripperController:
     def _track_force_zero(self, m: Measurement, estimate: Estimate) -> None:
         """The fingers' force zeros (as the estimator's gauge zeros, gripper_estimation.tare).
 
-        Idle or positioning, and evidence that the fingers are free (the opening in the open
-        quarter of the stroke, or motion with flat forces): the start-up zero while it is not
+        Idle, and evidence that the fingers are free (the opening in the open quarter of the
+        stroke, or the motion before it with flat forces): the start-up zero while it is not
         done (zero offsets of tens of microstrain read as tens of newtons; a gripper that
         starts in contact has no such evidence and keeps the nominal zero), then fast
         tracking. Otherwise, with neither finger above half the approach's contact
@@ -416,9 +416,10 @@ class GripperController:
         raw = np.asarray(m.finger_forces_n, dtype=float)
         self.freedom.observe(m.opening_m, raw)
         ungrasped = self.supervisor.mode in (Mode.IDLE, Mode.POSITIONING, Mode.APPROACHING)
-        # not while approaching an object: its first touch must not be zeroed away
-        free_by = self.freedom.free_by if self.supervisor.mode in (Mode.IDLE,
-                                                                   Mode.POSITIONING) else None
+        # Only at rest: a move may run onto an object (set_opening onto it), and the force
+        # that rises with the opening must not be zeroed away before the motion evidence
+        # (judged per chunk of samples) sees it.
+        free_by = self.freedom.free_by if self.supervisor.mode == Mode.IDLE else None
         if free_by is not None and not self.force_zero.startup_done:
             self.force_zero.startup(m.stamp_s, raw, free_by)
             return

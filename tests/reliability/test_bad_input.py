@@ -163,14 +163,15 @@ def test_set_force_refuses_bad_requests(suite, force, level, width):
 def test_stop_and_tare_in_any_order(suite, calls):
     """stop always succeeds from IDLE and nothing moves; tare with nothing in contact
     succeeds, or is refused for want of evidence (the fingers rest short of the open quarter
-    of the stroke: nothing tells them free, issue 21); either replies with a message."""
+    of the stroke: nothing tells them free, issue 21) or of readings (an estimator just
+    started); either replies with a message."""
     before = suite.still()
     for name in calls:
         reply = suite.ros.call(Trigger, name, Trigger.Request())
         assert reply.message.strip()
         if name == '/tare' and not reply.success:
-            assert parse_coded(reply.message, TareRefusal)[0] == TareRefusal.NO_EVIDENCE, \
-                reply.message
+            assert parse_coded(reply.message, TareRefusal)[0] in (
+                TareRefusal.NO_EVIDENCE, TareRefusal.TOO_FEW_READINGS), reply.message
         else:
             assert reply.success, f'{name}: {reply.message}'
     suite.assert_no_motion(before, ' '.join(calls))
