@@ -47,10 +47,10 @@ def test_end_to_end_voltage_moves_the_device(ros, serial_driver):
     readings = sensors(ros)
     start = readings.wait_for(timeout_s=10.0)
     assert not start.fault
-    Commander(ros).hold(-24.0, 1.0)
-    status = serial_driver.status()
-    assert status['voltage_v'] == pytest.approx(-24.0)
-    assert readings.latest().opening < start.opening - 0.005
+    Commander(ros).hold_until(
+        -24.0, lambda: (readings.latest().opening < start.opening - 0.005 and
+                        serial_driver.status()['voltage_v'] == pytest.approx(-24.0)),
+        10.0, 'the device at -24 V with the fingers 5 mm closer')
     wait_until(lambda: serial_driver.status()['voltage_v'] == 0.0, 1.0,
                'the device voltage back to zero after commands stop')
     assert serial_driver.status()['peak_voltage_v'] <= 24.0

@@ -105,10 +105,24 @@ class Commander:
     def hold(self, voltage_v: float, seconds: float, period_s: float = 0.01) -> None:
         end = time.monotonic() + seconds
         while time.monotonic() < end:
-            message = ArmatureCommand(voltage=voltage_v)
-            message.header.stamp = self.clock.now().to_msg()
-            self.publisher.publish(message)
+            self._publish(voltage_v)
             time.sleep(period_s)
+
+    def hold_until(self, voltage_v: float, done, timeout_s: float, what: str,
+                   period_s: float = 0.01) -> None:
+        """Publishes ``voltage_v`` until ``done()``; a late first delivery costs no margin."""
+        end = time.monotonic() + timeout_s
+        while not done():
+            if time.monotonic() > end:
+                raise TimeoutError(f'timed out after {timeout_s} s commanding {voltage_v} V '
+                                   f'waiting for {what}')
+            self._publish(voltage_v)
+            time.sleep(period_s)
+
+    def _publish(self, voltage_v: float) -> None:
+        message = ArmatureCommand(voltage=voltage_v)
+        message.header.stamp = self.clock.now().to_msg()
+        self.publisher.publish(message)
 
 
 def diagnostics_values(ros, name_suffix: str, required_key: str,
