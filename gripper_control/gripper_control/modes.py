@@ -57,8 +57,9 @@ class ControllerConfig:
         2.0, 0.1, 400.0, 'contact detection while approaching (largest finger, one sample), at '
         'most half the target force, N')
     # Approach (docs/controller-parameters.md#approach).
-    approach_gap_m: float = param(3.1e-3, 0.0, 0.07, 'with an expected width, travel '
-                                  'time-optimally to that width plus this gap, m')
+    approach_gap_m: float = param(3.1e-3, 0.0, 0.07, 'with an expected width (or a closing '
+                                  "goal's position), travel time-optimally to that width plus "
+                                  'this gap, then close slowly, m')
     approach_gain_per_s: float = param(
         2.0, 0.0, 50.0, 'approach speed k (opening - expected width - margin) above the '
         'contact speed: the exponential slow-down, 1/s')

@@ -5,9 +5,13 @@ ROS-free. Modes (gripper_msgs/GripperState numbers, :class:`gripper_control.mode
 - POSITIONING: time-optimal move (:mod:`gripper_control.time_optimal`). On a closing move, a
   holding force above ``contact_force_threshold_n`` is an unexpected obstacle: 0 V,
   STOPPED_ON_CONTACT (the report's hybrid controller "stops if the preset force is reached
-  during positioning"). A GripperCommand goal with max_force instead holds the object at
-  that force (FORCE_CONTROL, result stalled). A move without position progress over a window
-  is stalled; a move slower than factor * T* + margin has timed out.
+  during positioning"). A closing GripperCommand goal (it always has a max_force) travels
+  time-optimally only to ``approach_gap_m`` short of its opening, then closes at contact speed
+  (APPROACHING) and holds a contact at that force (FORCE_CONTROL, result stalled): the goal's
+  opening is taken as the planner's expected width, since a stiff object met at travelling
+  speed is an impact of order v sqrt(k M) (SPEC §5, 200 N at 1e6 N/m), far above any
+  max_force. A move without position progress over a window is stalled; a move slower than
+  factor * T* + margin has timed out.
 - APPROACHING: travel time-optimally to just short of the expected width, then close slowly
   (:class:`gripper_control.force_control.ApproachController`) until the force shows contact.
 - FORCE_CONTROL -> HOLDING: the force loop, then 0 V in the dead band (self-locking screw).
@@ -83,8 +87,11 @@ _NOT_FAULT = _RESTING | _MOVING | _PRESSING
 # Every mode change of the supervisor: (from modes, to mode, what makes it). Supervisor._enter
 # is the only place the mode is assigned, and it refuses a change this table does not list.
 TRANSITION_TABLE: tuple[tuple[frozenset[Mode], Mode, str], ...] = (
-    (_NOT_FAULT, Mode.POSITIONING, 'set_opening or a GripperCommand goal (accept_opening)'),
+    (_NOT_FAULT, Mode.POSITIONING, 'set_opening or a GripperCommand goal (accept_opening); '
+                                   "a goal's slow close reaching its opening (_goal_reached)"),
     (_RESTING | _MOVING, Mode.APPROACHING, 'set_force without contact (accept_force)'),
+    (frozenset({Mode.POSITIONING}), Mode.APPROACHING, "a closing goal's last approach_gap_m "
+                                                      '(_goal_approach)'),
     (_PRESSING, Mode.APPROACHING, 'a re-grasp opens (_regrasp), or a contact that was none '
                                   'closes again (_approach_again, free_travel_m)'),
     (_NOT_FAULT, Mode.FORCE_CONTROL, 'set_force while the fingers press (accept_force)'),
@@ -165,6 +172,7 @@ class Supervisor:
         self._regrasp_clearing = False
         self._regrasp_since_s = 0.0
         self._regrasp_from_m = 0.0
+        self._goal_approach_from_m: float | None = None   # a closing goal slows from here
         self._last: Estimate | None = None
         self._dt_s = 0.0
 
@@ -200,6 +208,18 @@ class Supervisor:
             distance, self.model) + cfg.move_timeout_margin_s
         self._enter(Mode.POSITIONING, f'moving to {intent.opening_m:.4f} m')
         self._goal = GoalStatus.in_progress(self.detail) if goal else None
+        self._goal_approach_from_m = None
+        if goal and intent.max_force_n is not None and self._last is not None and \
+                intent.opening_m < self._last.opening_m:
+            slow_from = intent.opening_m + cfg.approach_gap_m
+            if self._last.opening_m <= slow_from + cfg.positioning.restart_error_m:
+                self._goal_approach(self._last)
+                return
+            self._goal_approach_from_m = slow_from
+            self.target_opening_m = slow_from
+            self.positioner.set_target(slow_from)
+            self.detail = (f'moving to {slow_from:.4f} m, {cfg.approach_gap_m * 1e3:.2f} mm '
+                           f'short of the goal {intent.opening_m:.4f} m')
 
     def accept_force(self, intent: ForceIntent) -> None:
         now = self._now()
@@ -210,6 +230,7 @@ class Supervisor:
         self.stall.reset()
         self._deadline_s = now + self.config.grasp_timeout_s
         self.regulator.regrasps = 0
+        self._goal_approach_from_m = None
         self._approach_width_m = intent.expected_width_m
         if self.mode in (Mode.FORCE_CONTROL, Mode.HOLDING) or (
                 self._last is not None
@@ -320,6 +341,9 @@ class Supervisor:
         return out.voltage_v
 
     def _arrived(self, e: Estimate, target: float) -> float:
+        if self._goal_approach_from_m is not None:
+            self._goal_approach(e)
+            return 0.0
         self.detail = f'at {e.opening_m:.4f} m (target {target:.4f} m)'
         if self._goal is not None and not self._goal.done:
             self._goal = GoalStatus.reached(self.detail)
@@ -367,11 +391,19 @@ class Supervisor:
             self.approach.start(e.opening_m)
             self.detail = self._approach_detail()
         cfg = self.config
+        intent = self.intent
+        if isinstance(intent, OpeningIntent) and \
+                e.opening_m <= intent.opening_m + cfg.positioning.tolerance_m:
+            return self._goal_reached(e, intent.opening_m)
         width = self._approach_width_m
         face = None if width is None else width + cfg.approach_margin_m
         speed = self.approach.speed_m_per_s(e.opening_m, face,
                                             cfg.contact_speed_for_m_per_s(target_n),
                                             cfg.search_speed_m_per_s, cfg.approach_gain_per_s)
+        if isinstance(intent, OpeningIntent):
+            # The object's face may be anywhere in the gap above the goal (a squeeze goal
+            # lies inside the object): never faster than the search speed there.
+            speed = min(speed, cfg.search_speed_m_per_s)
         if self.stall.update(e.time_s, e.opening_m - self.stroke_min_m, abs(e.voltage_v) > 2.0):
             self.stalled = True
             self.stop(f'no contact found: stalled at {e.opening_m:.4f} m while closing with '
@@ -408,6 +440,7 @@ class Supervisor:
         self.intent = None
         self.positioner.clear()
         self.regulator.reset()
+        self._goal_approach_from_m = None
         self.target_opening_m = None
         self.target_force_n = None
         self._deadline_s = None
@@ -460,6 +493,31 @@ class Supervisor:
                     f'{contact_m:.4f} m; approaching again')
         return 0.0
 
+    def _goal_approach(self, e: Estimate) -> None:
+        """A closing goal's last ``approach_gap_m``: close as set_force does onto an expected
+        width (the goal's opening), ready to hold a contact at the goal's max_force."""
+        intent = self.intent
+        self._goal_approach_from_m = None
+        self.target_opening_m = None
+        self.target_force_n = intent.max_force_n
+        self._approach_width_m = intent.opening_m
+        self._travelling = False
+        self._regrasp_clearing = False
+        self.positioner.clear()
+        self.stall.reset()
+        self.approach.start(e.opening_m)
+        self._deadline_s = e.time_s + self.config.grasp_timeout_s
+        self._enter(Mode.APPROACHING, self._approach_detail())
+
+    def _goal_reached(self, e: Estimate, opening_m: float) -> float:
+        """The slow close reached the goal's opening without a contact: at the goal."""
+        self.target_force_n = None
+        self.target_opening_m = opening_m
+        self.positioner.set_target(opening_m)
+        self.positioner.at_target = True
+        self._enter(Mode.POSITIONING, f'at {e.opening_m:.4f} m')
+        return self._arrived(e, opening_m)
+
     def _stop_on_contact(self, e: Estimate, detail: str) -> None:
         self.positioner.clear()
         self.intent = None
@@ -476,6 +534,9 @@ class Supervisor:
         if self._travelling:
             return (f'travelling to {self.target_opening_m:.4f} m, '
                     f'{self.config.approach_gap_m * 1e3:.2f} mm short of the expected width')
+        if isinstance(intent, OpeningIntent):
+            return (f'closing slowly onto the goal {intent.opening_m:.4f} m, holding at most '
+                    f'{intent.max_force_n:.2f} N on contact')
         if isinstance(intent, ForceIntent) and intent.expected_width_m is not None:
             return f'closing slowly onto the expected width {intent.expected_width_m:.4f} m'
         return (f'closing at {self.config.search_speed_m_per_s * 1e3:.2f} mm/s until contact '

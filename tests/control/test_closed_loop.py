@@ -123,11 +123,36 @@ def test_grasp_settles_in_band_without_oscillation(description, scenario, target
 
 
 def test_goal_without_obstacle_reaches_goal(description):
-    loop = make_loop(description, 'none', initial_opening_m=0.04)
+    """A closing goal travels to approach_gap_m short of its opening, then at most at the
+    search speed: done within T* of the travel plus the gap at that speed."""
+    loop = make_loop(description, 'none', initial_opening_m=0.045)
+    cfg = loop.controller.config
+    start_s = loop.sim.time_s
     assert loop.controller.command_gripper(0.035, 10.0).success
-    loop.run(2.0, until=lambda r: loop.controller.goal_status().done)
+    loop.run(20.0, until=lambda r: loop.controller.goal_status().done)
     status = loop.controller.goal_status()
-    assert status.done and status.reached_goal and not status.stalled
+    assert status.done and status.reached_goal and not status.stalled, status.detail
+    model = PlantModel.from_description(description)
+    budget_s = (minimum_time_s(0.01 - cfg.approach_gap_m, model)
+                + cfg.approach_gap_m / cfg.search_speed_m_per_s + 1.5)
+    assert loop.sim.time_s - start_s <= budget_s
+    assert loop.sim.truth.opening_m == pytest.approx(0.035, abs=TOLERANCE_M)
+
+
+@pytest.mark.parametrize('goal_m,max_force_n', [(0.028, 10.0), (0.029, 25.0)])
+def test_force_limited_goal_meets_a_stiff_object_gently(description, goal_m, max_force_n):
+    """A MoveIt-style close (the goal inside the 3 cm object, within approach_gap_m of its
+    face) on a 1e6 N/m object from wide open: at travelling speed the impact was 213 N."""
+    loop = make_loop(description, 'centred', initial_opening_m=0.06, stiffness=1e6)
+    assert loop.controller.command_gripper(goal_m, max_force_n).success
+    loop.run(40.0, until=lambda r: loop.controller.goal_status().done, settle_s=0.5)
+    status = loop.controller.goal_status()
+    assert status.done and status.stalled and not status.reached_goal, status.detail
+    assert loop.last.state.mode == Mode.HOLDING, loop.last.state.detail
+    peak_n = float(np.asarray(loop.trace.force_n).mean(axis=1).max())
+    assert peak_n <= 1.2 * max_force_n
+    assert loop.sim.truth.holding_force_n == pytest.approx(
+        max_force_n, abs=max(0.03 * max_force_n, 0.3))
 
 
 def test_grasp_without_expected_width_uses_the_search_speed(description):

@@ -90,6 +90,33 @@ def open_rig(ros, launch):
     return Rig(ros)
 
 
+@pytest.fixture
+def object_rig(ros, launch):
+    """The centred 3 cm object (1e6 N/m), the fingers 15 mm open around it."""
+    start_suite(ros, launch, 'backend:=sim', 'sim.scenario:=centred',
+                'sim.initial_opening_m:=0.045')
+    return Rig(ros)
+
+
+def test_gripper_cmd_grasp_meets_the_object_gently_and_holds_max_effort(object_rig,
+                                                                        safety_monitor):
+    """MoveIt's grasp: a position 2 mm inside the object with max_effort. The goal travels to
+    approach_gap_m short of its position, then closes at the search speed. At travelling speed
+    the impact was 213 N; at the search speed it is of order 14 N (v sqrt(k M)) plus what the
+    chain's latency adds (27 N for a 12 N goal on a machine at load 9), so a 25 N goal stays
+    within 160 % of its max_effort, below the safety monitor's 110 % of max_force_n."""
+    handle = object_rig.send(object_rig.cmd, gripper_goal(0.028, max_effort=25.0))
+    assert handle.accepted
+    response = object_rig.result(handle, 'the grasp result')
+    assert response.status == GoalStatus.STATUS_SUCCEEDED
+    result = response.result
+    assert result.stalled and not result.reached_goal
+    assert result.effort == pytest.approx(25.0, abs=1.25)
+    object_rig.state.wait_for(lambda m: m.mode == GripperState.HOLDING, TIMEOUT_S,
+                              'the state HOLDING after the result')
+    assert safety_monitor.peak_true_force_n() <= 1.6 * 25.0
+
+
 def test_gripper_cmd_move_reaches_the_position(open_rig):
     feedback = []
     handle = open_rig.send(open_rig.cmd, gripper_goal(0.045), feedback)
