@@ -8,14 +8,13 @@ from __future__ import annotations
 
 import argparse
 import math
+import signal
 import sys
 
 from gripper_common.transport import use_suite_transport
 
 EXIT_REFUSED, EXIT_USAGE, EXIT_NO_SUITE = 1, 2, 3
 LEVELS = {'low': 1, 'medium': 2, 'high': 3}
-
-
 
 
 def finite_float(text: str) -> float:
@@ -96,6 +95,8 @@ def main(argv: list[str] | None = None) -> None:
     if args.command == 'set-force' and (args.force is None) == (args.level is None):
         parser.error('give a force in N or --level low|medium|high (one of them)')
     from gripper_bringup.cli_client import SuiteClient, SuiteNotRunning
+    # SIGTERM stops a command as Ctrl-C does (exit 0); `record` handles both itself.
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     try:
         with SuiteClient(args.namespace, args.timeout) as client:
             sys.exit(run_command(client, args))

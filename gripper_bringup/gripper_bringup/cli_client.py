@@ -8,6 +8,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from rclpy.signals import SignalHandlerOptions
 from std_srvs.srv import Trigger
 
 from gripper_common.services import ServiceUnavailable, call_service
@@ -41,7 +42,9 @@ class SuiteClient:
         self.timeout_s = timeout_s
 
     def __enter__(self) -> SuiteClient:
-        rclpy.init()
+        # No rclpy signal handlers: they shut the context down under a spin (see
+        # gripper_common.stop_signals); Ctrl-C and SIGTERM are the command's to handle.
+        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         self.node = Node('gripper_cli', namespace=self.namespace or '/')
         return self
 

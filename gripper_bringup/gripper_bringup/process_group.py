@@ -1,8 +1,10 @@
 """Bring the suite up as supervised processes (``gripper up``). ROS-free.
 
 Each node runs as its own process (real DDS between them). A process that dies is reported
-and restarted after a back-off; Ctrl-C (SIGINT) or SIGTERM stops all of them: SIGINT first,
-SIGKILL after a timeout.
+and restarted after a back-off; Ctrl-C (SIGINT) or SIGTERM stops all of them, one after the
+other in the reverse order of their start (SIGINT, SIGKILL after a timeout): the controller
+stops commanding before the driver stops, and the driver commands 0 V to a device that is
+still there to receive it.
 """
 from __future__ import annotations
 
@@ -15,6 +17,8 @@ import sys
 import tempfile
 import time
 from dataclasses import dataclass, field
+
+from gripper_common.stop_signals import StopSignals
 
 RESTART_BACKOFF_S = (0.5, 1.0, 2.0, 5.0)
 STOP_TIMEOUT_S = 10.0
@@ -127,17 +131,17 @@ class ProcessGroup:
                 self._start(spec)
 
     def stop_all(self) -> None:
-        for process in reversed(list(self.processes.values())):
+        for name, process in reversed(list(self.processes.items())):
             if process.poll() is None:
                 process.send_signal(signal.SIGINT)
-        deadline = time.monotonic() + STOP_TIMEOUT_S
-        for name, process in self.processes.items():
             try:
-                process.wait(timeout=max(0.1, deadline - time.monotonic()))
+                code = process.wait(timeout=STOP_TIMEOUT_S)
             except subprocess.TimeoutExpired:
                 self.log(f'[gripper up] {name} did not stop on SIGINT; killing it')
                 os.killpg(process.pid, signal.SIGKILL)
-                process.wait(timeout=5.0)
+                code = process.wait(timeout=5.0)
+            if code != 0:
+                self.log(f'[gripper up] {name} stopped with exit code {code}')
         self.log('[gripper up] all processes stopped')
 
 
@@ -145,20 +149,17 @@ def run_suite(options: SuiteOptions, log=print) -> int:
     """``gripper up``: start the suite and supervise it until SIGINT/SIGTERM."""
     workdir = tempfile.mkdtemp(prefix='gripper-suite-')
     processes = ProcessGroup(suite_processes(options, workdir), log=log)
-    stop = []
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.append(True))
-    try:
-        processes.start_all()
-        log(f'[gripper up] suite running in namespace {options.namespace} '
-            f'(backend {options.backend}); Ctrl-C stops it')
-        while not stop:
-            processes.watch_once()
-            time.sleep(0.2)
-    except RuntimeError as error:
-        log(f'[gripper up] {error}')
-        return 1
-    finally:
-        processes.stop_all()
-        shutil.rmtree(workdir, ignore_errors=True)
+    with StopSignals() as stop:
+        try:
+            processes.start_all()
+            log(f'[gripper up] suite running in namespace {options.namespace} '
+                f'(backend {options.backend}); Ctrl-C stops it')
+            while not stop.event.wait(0.2):
+                processes.watch_once()
+        except RuntimeError as error:
+            log(f'[gripper up] {error}')
+            return 1
+        finally:
+            processes.stop_all()
+            shutil.rmtree(workdir, ignore_errors=True)
     return 0

@@ -27,6 +27,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from sensor_msgs.msg import JointState
 
 from gripper_bringup.cli_client import SuiteNotRunning
+from gripper_common.stop_signals import StopSignals
 from gripper_msgs.msg import (
     ArmatureCommand,
     ContactEstimate,
@@ -129,19 +130,20 @@ class _TopicWriter:
         self.written_s = time.monotonic()
 
 
-def _wait_matched(executor, subscriptions: dict, client) -> list[str]:
-    """Spin (recording) until the suite's topics are matched, at most the client's timeout;
-    return those still without a publisher. Raises SuiteNotRunning if none is matched."""
+def _wait_matched(executor, subscriptions: dict, client, stop: StopSignals) -> list[str]:
+    """Spin (recording) until the suite's topics are matched, at most the client's timeout or
+    a stop; return those still without a publisher. Raises SuiteNotRunning if none is matched
+    (and no stop was asked for)."""
     wanted = {f'{client.namespace}/{name}': subscriptions[f'{client.namespace}/{name}']
               for name in SUITE_TOPICS}
     deadline = time.monotonic() + client.timeout_s
 
     def missing() -> list[str]:
         return [topic for topic, sub in wanted.items() if sub.get_publisher_count() == 0]
-    while missing() and time.monotonic() < deadline:
+    while missing() and time.monotonic() < deadline and not stop.requested:
         executor.spin_once(timeout_sec=0.05)
     left = missing()
-    if len(left) == len(wanted):
+    if len(left) == len(wanted) and not stop.requested:
         raise SuiteNotRunning(f'no publisher of {", ".join(left)} after {client.timeout_s:g} s: '
                               f'is the suite running (gripper up) in namespace '
                               f'{client.namespace or "/"}?')
@@ -165,13 +167,15 @@ def _drain(executor, subscriptions: dict, writers: dict) -> None:
 
 
 def record(client, path: str, duration_s: float) -> int:
-    """Record for ``duration_s`` from when the suite's topics are matched (0: until Ctrl-C),
-    every message received in that window; print what was written."""
+    """Record for ``duration_s`` from when the suite's topics are matched (0: until SIGINT or
+    SIGTERM), every message received in that window; print what was written. A signal ends
+    the window where it lands: what DDS received before it is written, then the file is
+    finished (its summary and index written), so it is readable whatever stopped it."""
     writers: dict[str, _TopicWriter] = {}
     subscriptions = {}
     executor = SingleThreadedExecutor()
     executor.add_node(client.node)
-    with open(path, 'wb') as stream:
+    with StopSignals() as stop, open(path, 'wb') as stream:
         writer = Writer(stream, compression=CompressionType.ZSTD)
         writer.start(profile='ros2', library='gripper record')
         for topic, message_type, qos in topics(client.namespace):
@@ -185,24 +189,22 @@ def record(client, path: str, duration_s: float) -> int:
             subscriptions[topic] = client.node.create_subscription(
                 message_type, topic, writers[topic], qos, raw=True)
         try:
-            unmatched = _wait_matched(executor, subscriptions, client)
-            if unmatched:
+            unmatched = _wait_matched(executor, subscriptions, client, stop)
+            if unmatched and not stop.requested:
                 print(f'gripper record: no publisher of {", ".join(unmatched)} after '
                       f'{client.timeout_s:g} s; recording without', file=sys.stderr)
-            print(f'recording {len(writers)} topics to {path}; Ctrl-C stops')
-            if duration_s > 0:
-                # On the clock of the reception stamps (the system clock).
-                end_ns = time.time_ns() + int(duration_s * 1e9)
+            print(f'recording {len(writers)} topics to {path}; Ctrl-C stops', flush=True)
+            # On the clock of the reception stamps (the system clock).
+            end_ns = time.time_ns() + int(duration_s * 1e9) if duration_s > 0 else None
+            for topic_writer in writers.values():
+                topic_writer.end_ns = end_ns
+            while not stop.requested and (end_ns is None or time.time_ns() < end_ns):
+                executor.spin_once(timeout_sec=0.05)
+            if stop.requested:
+                end_ns = time.time_ns()
                 for topic_writer in writers.values():
                     topic_writer.end_ns = end_ns
-                while time.time_ns() < end_ns:
-                    executor.spin_once(timeout_sec=0.05)
-                _drain(executor, subscriptions, writers)
-            else:
-                while True:
-                    executor.spin_once(timeout_sec=0.05)
-        except KeyboardInterrupt:
-            pass
+            _drain(executor, subscriptions, writers)
         finally:
             writer.finish()
             executor.remove_node(client.node)

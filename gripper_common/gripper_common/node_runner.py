@@ -1,10 +1,12 @@
 """The one ``main()`` shape of every node in the suite (STYLE: ros2/examples).
 
 ``run_node(factory)`` initialises rclpy on the suite's DDS transport
-(:mod:`gripper_common.transport`), builds the node, spins it until SIGINT or shutdown, and
-tears it down. A :class:`ParameterError` at start-up is logged with the parameter and the
-bound and ends the process with exit code 2; SIGINT or SIGTERM ends it with 0, also when the
-signal lands while a callback is using the context.
+(:mod:`gripper_common.transport`) without rclpy's signal handlers, builds the node, spins it
+until SIGINT or SIGTERM (:class:`~gripper_common.stop_signals.StopSignals`: the signal is a
+request, looked at between callbacks) and tears it down in order on a live context: the
+executor (its threads joined), then the node (the driver zeroes the motor and closes the port),
+then the context. A :class:`ParameterError` at start-up is logged with the parameter and the
+bound and ends the process with exit code 2; a stop by signal ends it with 0.
 """
 from __future__ import annotations
 
@@ -12,10 +14,17 @@ import sys
 from collections.abc import Callable
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import (
+    Executor,
+    ExternalShutdownException,
+    MultiThreadedExecutor,
+    SingleThreadedExecutor,
+)
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from gripper_common.parameters import ParameterError
+from gripper_common.stop_signals import SPIN_PERIOD_S, StopSignals
 from gripper_common.transport import use_suite_transport
 
 
@@ -23,28 +32,26 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None,
              threads: int = 1) -> int:
     """Run one node in this process; return the process exit code."""
     use_suite_transport()
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = factory()
-        if threads > 1:
-            executor = MultiThreadedExecutor(num_threads=threads)
+    with StopSignals() as stop:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        node: Node | None = None
+        executor: Executor | None = None
+        try:
+            node = factory()
+            executor = MultiThreadedExecutor(num_threads=threads) if threads > 1 \
+                else SingleThreadedExecutor()
             executor.add_node(node)
-            executor.spin()
-        else:
-            rclpy.spin(node)
-    except ParameterError as error:
-        sys.stderr.write(f'[FATAL] {error}\n')
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:
-        if rclpy.ok():
-            raise
-        # SIGINT or SIGTERM shut the context down under a callback in flight (its publish or
-        # take then fails on the invalid context): the stop was asked for, so it is clean.
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+            while not stop.requested:
+                executor.spin_once(timeout_sec=SPIN_PERIOD_S)
+        except ParameterError as error:
+            sys.stderr.write(f'[FATAL] {error}\n')
+            return 2
+        except ExternalShutdownException:
+            pass    # rclpy.shutdown() from elsewhere in the process: a stop too
+        finally:
+            if executor is not None:
+                executor.shutdown()
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
     return 0

@@ -173,21 +173,25 @@ class DriverNode(LifecycleNode):
         return super().on_shutdown(state)
 
     def _stop_motion(self) -> None:
-        if self._timer is not None:
-            self.destroy_timer(self._timer)
-            self._timer = None
+        # The zero goes out first: nothing that can fail on the ROS side (a timer destroyed
+        # on a context being torn down) may come between a stop and 0 V at the motor.
         if self.backend is not None:
             self.guard.zero()
             self.backend.apply_voltage(0.0)
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+            self._timer = None
 
     def _release(self) -> None:
-        """Undo on_configure (after stopping what on_activate started): close the backend and
-        destroy the publishers and the subscription, so that a new configure starts afresh.
-        Does nothing a second time."""
-        self._stop_motion()
-        if self.backend is not None:
-            self.backend.close()
-            self.backend = None
+        """Undo on_configure (after stopping what on_activate started): close the backend
+        (its last command is 0 V) and destroy the publishers and the subscription, so that a
+        new configure starts afresh. Does nothing a second time."""
+        try:
+            self._stop_motion()
+        finally:
+            if self.backend is not None:
+                self.backend.close()
+                self.backend = None
         for publisher in (self.sensors_pub, self.truth_pub):
             if publisher is not None:
                 self.destroy_lifecycle_publisher(publisher)

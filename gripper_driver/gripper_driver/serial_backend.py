@@ -19,6 +19,9 @@ from gripper_driver.calibration import RawSample
 from gripper_driver.device_clock import DeviceClock
 from gripper_driver.protocol import DeviceSample, FrameParser, encode_command
 
+# How long a close waits for its zero command to reach the device (a full output buffer).
+FINAL_ZERO_TIMEOUT_S = 0.5
+
 
 class SerialBackend(Backend):
     PARAMETERS = [
@@ -120,12 +123,28 @@ class SerialBackend(Backend):
                         self._samples.append(frame.to_raw(stamp_s + wall_offset_s))
 
     def close(self) -> None:
-        if self._port is not None:
-            self.apply_voltage(0.0)
+        """Command 0 V, then stop the reader and close the port: the last frame the board
+        has from this driver is a zero."""
+        self._send_final_zero()
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=2.0)   # the reader owns the port: stop it, then close
         self._disconnect('closed')
+
+    def _send_final_zero(self) -> None:
+        """The zero of a close, not dropped as a loop's command may be (write_timeout=0):
+        written with a bounded timeout and drained to the device before the port closes."""
+        with self._write_lock:
+            port = self._port
+            if port is None:
+                return
+            self._sequence += 1
+            try:
+                port.write_timeout = FINAL_ZERO_TIMEOUT_S
+                port.write(encode_command(self._sequence, 0.0))
+                port.flush()
+            except (OSError, serial.SerialException) as error:
+                self._detail = f'{self._port_name}: final zero failed ({error})'
 
     def poll(self, now_s: float) -> list[RawSample]:
         with self._lock:

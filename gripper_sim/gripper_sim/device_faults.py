@@ -14,7 +14,9 @@ One command per control datagram; the reply is ``ok <what changed>`` or ``error 
     rate HZ                           change the sample rate (1-5000)
     scenario NAME                     replace the object (a gripper_sim scenario)
     status                            report voltage, opening, the larger true finger
-                                      normal force and the command counters
+                                      normal force, the command counters and the voltage
+                                      of the last command frame (the voltage itself is
+                                      zeroed by the watchdog; that one is not)
 """
 from __future__ import annotations
 
@@ -121,6 +123,7 @@ def apply_command(device, text: str) -> str:
             truth = simulator.truth
             return (f'ok voltage_v={device.voltage_v:.4f} opening_m={truth.opening_m:.6f} '
                     f'commands={device.commands} refused={device.refused_commands} '
+                    f'last_command_v={device.last_command_v:.4f} '
                     f'command_age_s={time.monotonic() - device.last_command_s:.4f} '
                     f'finger_force_n={float(truth.force_n[:, 2].max()):.4f} '
                     f'peak_voltage_v={truth.peak_voltage_v:.3f} '

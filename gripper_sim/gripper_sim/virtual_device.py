@@ -92,6 +92,7 @@ class VirtualDevice:
         self.watchdog_s = watchdog_s
         self.parser = FrameParser()
         self.voltage_v = 0.0
+        self.last_command_v = math.nan   # the voltage of the last COMMAND frame (NaN: none yet)
         self.commands = 0
         self.refused_commands = 0
         self.last_command_s = time.monotonic()
@@ -142,7 +143,7 @@ class VirtualDevice:
                 self.refused_commands += 1
                 continue
             with self.lock:
-                self.voltage_v = frame.voltage_v
+                self.voltage_v = self.last_command_v = frame.voltage_v
                 self.commands += 1
                 self.last_command_s = time.monotonic()
                 hold_s = frame.lease_s if self.watchdog_s <= 0.0 else \
