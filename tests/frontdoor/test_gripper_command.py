@@ -1,9 +1,11 @@
 """The `gripper` command as a user runs it: up, set-opening, refusals, status, record, replay."""
 from __future__ import annotations
 
+import os
+import re
+import signal
 import subprocess
 import sys
-import time
 
 import pytest
 
@@ -111,13 +113,39 @@ def test_record_and_replay(suite, tmp_path):
     assert 'sensor samples replayed with method model' in replay.stdout
 
 
-def test_ctrl_c_stops_every_process(tmp_path):
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_a_signal_stops_every_process_cleanly(tmp_path, sig):
+    """Ctrl-C or `kill -TERM` on `gripper up` (the virtual device, the serial driver, the
+    estimator, the controller): every process stops, none with a traceback or an error code."""
     from support.processes import ManagedProcess
-    process = ManagedProcess('gripper-up-2', [executable('gripper'), '--namespace', '/cli_stop',
-                                              'up', '--backend', 'sim'], log_dir=tmp_path)
-    time.sleep(6.0)
-    assert process.stop(timeout_s=20.0) == 0
+    namespace = f'/cli_stop_{sig.name.lower()}'
+    process = ManagedProcess(f'gripper-up-{sig.name}', [executable('gripper'), '--namespace',
+                                                       namespace, 'up'], log_dir=tmp_path)
+
+    def echo(topic: str) -> bool:
+        if not process.alive():
+            raise AssertionError(f'gripper up exited with {process.process.returncode}:\n'
+                                 + process.log())
+        return subprocess.run([executable('gripper'), '--namespace', namespace, '--timeout',
+                               '10', 'echo', topic, '--count', '1'], capture_output=True,
+                              timeout=60).returncode == 0
+    try:
+        # The driver at work on the device, and the controller stepping on its samples.
+        wait_until(lambda: echo('sensors') and echo('state'), 90.0,
+                   f'gripper up publishing {namespace}/sensors and {namespace}/state')
+        process.send(sig)
+        code = process.wait(60.0)
+    finally:
+        process.stop(timeout_s=20.0)
     log = process.log()
-    assert 'all processes stopped' in log
-    left = subprocess.run(['pgrep', '-f', '__ns:=/cli_stop'], capture_output=True, text=True)
+    assert code == 0, f'gripper up exited with {code} on {sig.name}:\n{log}'
+    assert 'all processes stopped' in log, log
+    assert 'Traceback' not in log, log
+    assert 'stopped with exit code' not in log and 'did not stop' not in log, log
+    pids = [int(pid) for pid in re.findall(r'started \S+ \(pid (\d+)\)', log)]
+    assert len(pids) == 4, log
+    for pid in pids:
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
+    left = subprocess.run(['pgrep', '-f', f'__ns:={namespace}'], capture_output=True, text=True)
     assert left.stdout.strip() == '', 'no node of the suite is left running'
