@@ -77,6 +77,10 @@ MODES = {v: k for k, v in vars(GripperState).items() if k.isupper() and isinstan
 LOAD_CYCLE = (('set_opening', 0.045, 4.0), ('set_force', SetForce.Request.MEDIUM, 10.0),
               ('stop', None, 1.0))
 OBJECT_WIDTH_M = 0.03
+LOAD_CALL_TIMEOUT_S = 5.0
+# Longest a load request can take: RosClient.call waits for the service, then for the reply,
+# each up to LOAD_CALL_TIMEOUT_S; judging it takes a moment.
+LOAD_CALL_BOUND_S = 2 * LOAD_CALL_TIMEOUT_S + 5.0
 
 
 def _outcome(action: str, since_s: float, states: list) -> tuple[list[str], float | None]:
@@ -227,15 +231,16 @@ class Suite:
         try:
             if action == 'set_opening':
                 reply = self.ros.call(SetOpening, self.topic('set_opening'),
-                                      SetOpening.Request(opening=argument), timeout_s=5.0)
+                                      SetOpening.Request(opening=argument),
+                                      timeout_s=LOAD_CALL_TIMEOUT_S)
             elif action == 'set_force':
                 reply = self.ros.call(SetForce, self.topic('set_force'),
                                       SetForce.Request(level=argument,
                                                        expected_width=OBJECT_WIDTH_M),
-                                      timeout_s=5.0)
+                                      timeout_s=LOAD_CALL_TIMEOUT_S)
             else:
                 reply = self.ros.call(Trigger, self.topic('stop'), Trigger.Request(),
-                                      timeout_s=5.0)
+                                      timeout_s=LOAD_CALL_TIMEOUT_S)
         except (TimeoutError, RuntimeError):
             counts['failed'] += 1
             return
@@ -276,8 +281,14 @@ class Load:
         self._thread.start()
 
     def stop(self) -> None:
+        """Stop cycling and wait for the thread: it may be in a service call (at most
+        LOAD_CALL_BOUND_S per suite); one still running when the process exits would use the
+        ROS client after its close."""
         self._stop.set()
-        self._thread.join(timeout=15.0)
+        self._thread.join(timeout=LOAD_CALL_BOUND_S * max(1, len(self.suites)))
+        if self._thread.is_alive():
+            raise RuntimeError('the load thread did not stop (a service call that never '
+                               'returned)')
 
 
 # figures -----------------------------------------------------------------------------------

@@ -158,3 +158,41 @@ def test_subscriptions_destroyed_while_spinning_do_not_kill_the_client(client):
         node.destroy_node()
         rclpy.try_shutdown(context=context)
     print(f'destroy races ridden over: {client.destroy_races}')
+
+
+EXIT_SCRIPT = '''
+import sys, time
+sys.path.insert(0, {tests!r})
+from std_msgs.msg import Float64
+from support.ros_client import RosClient
+client = RosClient('exit_check')
+publisher = client.publisher(Float64, '/exit_check')
+received = client.subscribe(Float64, '/exit_check', 10)
+deadline = time.monotonic() + 20.0
+while received.count < 5 and time.monotonic() < deadline:
+    publisher.publish(Float64(data=1.0))
+    time.sleep(0.01)
+{close}
+print('received', received.count, flush=True)
+'''
+
+
+@pytest.mark.parametrize('close,aborts', [('client.close()', False), ('', True)],
+                         ids=['closed', 'left-spinning'])
+def test_a_process_exits_cleanly_only_after_its_client_is_closed(tmp_path, close, aborts):
+    """A thread still spinning an rclpy executor when the interpreter exits aborts the
+    process in rclpy's C++ teardown (`terminate called without an active exception`: the end
+    of bench_soak.py); a closed client leaves nothing spinning."""
+    import pathlib
+    import subprocess
+    import sys
+    tests = str(pathlib.Path(__file__).resolve().parents[1])
+    script = tmp_path / 'client_exit.py'
+    script.write_text(EXIT_SCRIPT.format(tests=tests, close=close))
+    result = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                            timeout=120)
+    assert 'received' in result.stdout, result.stderr
+    if aborts:
+        assert result.returncode != 0 and 'terminate called' in result.stderr, result
+    else:
+        assert result.returncode == 0 and 'terminate called' not in result.stderr, result

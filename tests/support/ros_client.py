@@ -162,9 +162,19 @@ class RosClient:
             self._broken = 'its spin thread died:\n' + traceback.format_exc()
 
     def close(self) -> None:
+        """Stop the spin thread, then the executor, the node and the context. A process
+        that exits while a thread still spins an rclpy executor aborts in rclpy's C++
+        teardown (`terminate called without an active exception`, seen at the end of
+        bench_soak.py), so a spin thread that does not come back is an error with its stack,
+        not something to tear the node down under."""
         self._closing.set()
         self.executor.wake()
-        self._thread.join(timeout=5.0)
+        self._thread.join(timeout=STALL_LIMIT_S)
+        if self._thread.is_alive():
+            frame = sys._current_frames().get(self._thread.ident)
+            stack = ''.join(traceback.format_stack(frame)) if frame is not None else '?'
+            raise RuntimeError(f'the spin thread of {self.node.get_name()} did not stop within '
+                               f'{STALL_LIMIT_S:g} s of close():\n{stack}')
         self.executor.shutdown(timeout_sec=2.0)
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
