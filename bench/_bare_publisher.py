@@ -1,6 +1,7 @@
 """Baseline of bench_driver.py: a bare rclpy node publishing SensorReadings on a timer.
 
-The same message, QoS (sensor data) and single-threaded ``rclpy.spin`` as the driver, stamped
+The same message, QoS (sensor data) and ``main()`` (gripper_common.node_runner: one
+single-threaded executor, a clean stop on SIGINT or SIGTERM) as the driver, stamped
 with the wall clock when the timer fires, with a sequence counter - and nothing else (no
 backend, calibration, safety guard or other topics). Like the driver it reports
 ``rate_hz_achieved`` and ``max_loop_period_s`` on /diagnostics once a second (same window).
@@ -10,15 +11,15 @@ backend, calibration, safety guard or other topics). Like the driver it reports
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rclpy.time import Time
 
+from gripper_common.node_runner import run_node
 from gripper_msgs.msg import SensorReadings
 
 
@@ -70,14 +71,7 @@ def main() -> None:
     parser.add_argument('--topic', default='sensors')
     parser.add_argument('--namespace', default='/', help='of the node (and relative topics)')
     args = parser.parse_args()
-    rclpy.init()
-    node = BarePublisher(args.rate_hz, args.topic, args.namespace)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    node.destroy_node()
-    rclpy.try_shutdown()
+    sys.exit(run_node(lambda: BarePublisher(args.rate_hz, args.topic, args.namespace)))
 
 
 if __name__ == '__main__':

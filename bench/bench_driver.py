@@ -136,6 +136,9 @@ def main(argv: list[str] | None = None) -> None:
                       flush=True)
                 results.append(run_case(ros, diagnostics, kind, rate_hz, args.duration,
                                         args.warmup, args.reader_depth))
+    except KeyboardInterrupt:
+        # SIGINT or SIGTERM: the case's processes are stopped; report the finished cases.
+        print('interrupted', flush=True)
     finally:
         ros.close()
     print(f'end: {load_note()}')

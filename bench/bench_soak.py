@@ -528,13 +528,19 @@ def main(argv: list[str] | None = None) -> None:
         specs = [SuiteSpec(args.namespace, args.backend, args.rate_hz)]
     ros = RosClient('bench_soak')
     launch = Launcher()
+    result = None
     try:
         result = run_soak(ros, launch, specs, args.duration, args.warmup, args.sample_period,
                           progress=lambda text: print(text, flush=True))
+    except KeyboardInterrupt:
+        pass    # SIGINT or SIGTERM: stop everything below, report nothing
     finally:
         launch.stop_all()
         ros.close()
     print(f'\nlogs: {launch.log_dir}\n')
+    if result is None:
+        print('interrupted: no figures; every process it started is stopped', flush=True)
+        return
     print(report(result))
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import os
 import pathlib
+import signal
 import sys
 import threading
 import time
@@ -42,7 +43,11 @@ def load_note() -> str:
 
 
 def setup_environment(domain_id: int) -> None:
-    """A ROS domain of our own, discovery on localhost only; inherited by every child."""
+    """A ROS domain of our own, discovery on localhost only; inherited by every child. SIGTERM
+    interrupts a benchmark as Ctrl-C does (KeyboardInterrupt): its finally blocks stop the
+    processes it started (in sessions of their own, so a signal to it does not reach them)
+    and close its ROS client, instead of dying and leaving the suite running."""
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     os.environ['ROS_DOMAIN_ID'] = str(domain_id)
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ['PYTHONUNBUFFERED'] = '1'
