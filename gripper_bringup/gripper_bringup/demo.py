@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import os
 import pathlib
+import signal
 import socket
 import tempfile
 import time
@@ -26,6 +27,7 @@ from dataclasses import dataclass, field
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from rclpy.signals import SignalHandlerOptions
 
 from gripper_bringup.cli_client import enum_name
 from gripper_bringup.process_group import ProcessGroup, SuiteOptions, suite_processes
@@ -203,7 +205,10 @@ def run_demo(figure_path: pathlib.Path, log=print) -> int:
     processes = ProcessGroup(suite_processes(options, workdir), log=log, log_dir=workdir)
     recording = Recording()
     summary: list[str] = []
-    rclpy.init()
+    # Ctrl-C and SIGTERM interrupt the session (KeyboardInterrupt, below), not rclpy's
+    # context under a spin (gripper_common.stop_signals).
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    previous_sigterm = signal.signal(signal.SIGTERM, signal.default_int_handler)
     try:
         log(f'[demo] starting the suite in {NAMESPACE} (logs in {workdir})')
         processes.start_all()
@@ -256,6 +261,10 @@ def run_demo(figure_path: pathlib.Path, log=print) -> int:
         log(f'[demo] FAILED: {error}')
         write_figure(recording, figure_path)
         return 1
+    except KeyboardInterrupt:
+        log('[demo] interrupted; stopping the suite')
+        return 0
     finally:
         rclpy.try_shutdown()
         processes.stop_all()
+        signal.signal(signal.SIGTERM, previous_sigterm)
