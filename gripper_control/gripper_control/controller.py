@@ -87,14 +87,16 @@ def measurement_from_sample(sample: CalibratedSample, sections: BeamSections, *,
                                    fault_reason=fault_reason)
 
 
-def holding_force_n(finger_forces_n) -> float:
+def holding_force_n(finger_forces_n, free_below_n: float = 0.0) -> float:
     """The holding force the loop regulates, from the two fingers' F_z (eq. 4.45).
 
     Both fingers loaded (the smaller above half the larger): their mean, which halves the
     noise variance and has no bias; one finger only (an object off centre): that finger's force.
+    Both below ``free_below_n`` (neither touches): their mean too - the larger of two noises
+    around zero is biased up (by 0.56 sigma), it is no force.
     """
     low, high = sorted(float(f) for f in finger_forces_n)
-    return 0.5 * (low + high) if low > 0.5 * high else high
+    return 0.5 * (low + high) if low > 0.5 * high or high < free_below_n else high
 
 
 @dataclass(frozen=True)
@@ -227,6 +229,12 @@ class GripperController:
         self.force_time_constant_s = force_filter_time_constant_s
         self.contact_time_constant_s = contact_filter_time_constant_s
         self._fast_forces: np.ndarray | None = None
+        # What the state reports as the holding force (GripperState, joint_states effort,
+        # `gripper status`): the fingers' forces averaged as the hold band judges them
+        # (force.hold_average_s), not one 15 ms-filtered sample of the regulation's filter.
+        self.report_time_constant_s = self.config.force.hold_average_s
+        self._reported_forces: np.ndarray | None = None
+        self._reported_samples = 0
         self.force_zero = ZeroTracker(self.config.force_zero, channels=2)
         # The evidence that the fingers are free (the open quarter of the stroke, or motion
         # with flat forces): the start-up zero of gauges whose offsets read as newtons.
@@ -437,7 +445,15 @@ class GripperController:
         if self._filtered_forces is None:
             self._filtered_forces = forces
             self._fast_forces = forces
+            self._reported_forces = forces
+            self._reported_samples = 1
             return
+        if dt_s > 0.0:
+            # The running mean until the average's time constant is covered: its first
+            # sample's noise would otherwise linger for a time constant.
+            self._reported_samples += 1
+            alpha = max(dt_s / (self.report_time_constant_s + dt_s), 1.0 / self._reported_samples)
+            self._reported_forces = self._reported_forces + alpha * (forces - self._reported_forces)
         alpha = dt_s / (self.force_time_constant_s + dt_s) if dt_s > 0.0 else 0.0
         self._filtered_forces = self._filtered_forces + alpha * (forces - self._filtered_forces)
         alpha = dt_s / (self.contact_time_constant_s + dt_s) if dt_s > 0.0 else 0.0
@@ -455,6 +471,15 @@ class GripperController:
         self._state = self._snapshot(estimate)
         return StepResult(self.voltage_v, self._state)
 
+    def reported_force_n(self) -> float:
+        """The holding force the state reports: the fingers' forces averaged over
+        ``force.hold_average_s``, less their zeros; both below half the approach's contact
+        threshold (no finger touches, as the zero tracker judges it): their mean, ~0 N."""
+        if self._reported_forces is None:
+            return float('nan')
+        return holding_force_n(self._reported_forces,
+                               free_below_n=0.5 * self.config.approach_contact_threshold_n)
+
     def _last_dt(self) -> float:
         return self._step_dt
 
@@ -471,7 +496,7 @@ class GripperController:
             opening_m=e.opening_m if e else nan,
             opening_rate_m_per_s=e.velocity_m_per_s if e else nan,
             target_opening_m=nan if sup.target_opening_m is None else sup.target_opening_m,
-            holding_force_n=e.force_n if e else nan,
+            holding_force_n=self.reported_force_n() if e else nan,
             target_force_n=nan if sup.target_force_n is None else sup.target_force_n,
             voltage_v=self.voltage_v, at_target=at_target, stalled=sup.stalled,
             detail=sup.detail)

@@ -14,9 +14,15 @@ The regulator works in phases (:class:`Phase`), timed on the samples' own clock:
   gauges' slow release (report §4.3, §5.3: a falling strain is reported late) dies out, so
   the force that is judged is the one held;
 - HELD: the averaged force is inside the hold band ``max(hold_band_n, hold_band_fraction F*)``
-  (the supervisor's HOLDING); 0 V until the average falls below the band. At 0 V the screw
-  cannot raise the force, so a reading that climbs above the band is the gauges' drift: it is
-  reported, not acted on.
+  (the supervisor's HOLDING); 0 V. At 0 V the self-locking screw cannot raise the force, and on
+  a bolted object it cannot lower it either: only the object can (it slips, it creeps). So a
+  held force is left only on evidence of a real loss, with hysteresis against the estimator's
+  noise and the gauges' drift (:meth:`ForceRegulator._held`): the average must read below
+  ``F* - (1 + hold_exit_margin_fraction) band`` for ``hold_exit_s`` without a break, and have
+  fallen by at least a band within ``hold_fall_window_s`` (a slip; the gauges' zero drift,
+  ~0.02 N/sqrt(s), takes minutes for that) or read more than ``hold_drift_limit_bands`` bands
+  low. A slower fall, like a reading that climbs above the band, is the gauges' drift: reported,
+  not acted on (closing on it would add the drift to the true force).
 
 A force below the band closes again from the held force plus the friction learnt at the last
 stop (the breakaway drive), if the motor is known to bear on the closing side of the 50 um
@@ -67,6 +73,15 @@ class ForceControlConfig:
                                       'share of the target force F*')
     settle_s: float = param(0.6, 0.0, 5.0, 'zero-voltage wait after each force-loop stop before '
                             'the held force is judged, s')
+    hold_exit_s: float = param(1.0, 0.0, 30.0, 'HOLDING is left only after the held force has '
+                               'read below the exit threshold this long without a break, s')
+    hold_exit_margin_fraction: float = param(0.5, 0.0, 5.0, 'the exit threshold lies this share '
+                                             'of the hold band beyond the band (hysteresis)')
+    hold_fall_window_s: float = param(5.0, 0.5, 120.0, 'a held force that fell by a band within '
+                                      'this window lost force (a slip); a slower fall at 0 V is '
+                                      'gauge drift, s')
+    hold_drift_limit_bands: float = param(3.0, 1.0, 20.0, 'a held force this many hold bands '
+                                          'below F* is closed again however slowly it fell')
     hold_average_s: float = param(0.3, 0.0, 5.0, 'time constant of the averaged force that is '
                                   'judged, s')
     integral_gain_per_s: float = param(3.0, 0.01, 100.0, 'kappa of the drive\'s integral law '
@@ -111,6 +126,8 @@ class ForceRegulator:
         self._phase_s = 0.0
         self.hold_off_s = 0.0
         self.drive_n = 0.0
+        self._held_history: collections.deque[tuple[float, float]] = collections.deque()
+        self._low_since_s: float | None = None
 
     @property
     def holding(self) -> bool:
@@ -149,6 +166,8 @@ class ForceRegulator:
         self._phase_s = 0.0
         self._stop_force_n = None
         self._closing_from_n = None
+        self._held_history.clear()
+        self._low_since_s = None
 
     def step(self, force_n: float, dt_s: float) -> ForceOutput:
         """Voltage for the measured holding force ``force_n`` (filtered, N) after ``dt_s`` of
@@ -223,11 +242,13 @@ class ForceRegulator:
             return ForceOutput(0.0, False, f'settling at {force_n:.2f} N '
                                            f'(target {target:.2f} N)')
         settled = self.phase == Phase.SETTLING
-        short_n = 0.5 * band if settled else band
         # Held at 0 V, the self-locking screw lets the force fall (the object creeps or
         # slips) but never rise: a held force that reads higher is the gauges drifting, not
         # a force to shed (a re-grasp for it would swap a drift for an impact).
-        below, above = held_n < target - short_n, settled and held_n > target + band
+        if settled:
+            below, above = held_n < target - 0.5 * band, held_n > target + band
+        else:
+            below, above = self._held(held_n), False
         if below and self.engaged_closing:
             self._enter(Phase.CLOSING)
             self._history.clear()
@@ -246,8 +267,38 @@ class ForceRegulator:
                                            f'{self.regrasps} of {cfg.max_regrasps})')
         if self.phase != Phase.HELD:
             self._enter(Phase.HELD)
-        drift = '' if held_n <= target + band else ' (reads above the band at 0 V: gauge drift)'
+        if held_n > target + band:
+            drift = ' (reads above the band at 0 V: gauge drift)'
+        elif held_n < target - band:
+            drift = ' (reads below the band at 0 V: gauge drift, or a slow creep)'
+        else:
+            drift = ''
         return ForceOutput(0.0, True, f'holding {held_n:.2f} N (target {target:.2f} N){drift}')
+
+    def _held(self, held_n: float) -> bool:
+        """HELD: whether the held force ``held_n`` (averaged) lost force for real, so that it
+        must be closed again (module docstring). Noise does not: the average must stay beyond
+        the exit threshold ``(1 + hold_exit_margin_fraction) band`` below F* for
+        ``hold_exit_s``. Drift does not: the fall must be a band within ``hold_fall_window_s``,
+        unless the force reads ``hold_drift_limit_bands`` bands low."""
+        cfg = self.config
+        target, band = self.target_n, self.hold_band()
+        now = self._time_s
+        history = self._held_history
+        # The held average once per tenth of the fall window is enough to find its peak.
+        if not history or now - history[-1][0] >= 0.1 * cfg.hold_fall_window_s:
+            history.append((now, held_n))
+        while len(history) > 1 and now - history[0][0] > cfg.hold_fall_window_s:
+            history.popleft()
+        if held_n >= target - (1.0 + cfg.hold_exit_margin_fraction) * band:
+            self._low_since_s = None
+            return False
+        if self._low_since_s is None:
+            self._low_since_s = now
+        if now - self._low_since_s < cfg.hold_exit_s:
+            return False
+        fell_n = max(force for _, force in history) - held_n
+        return fell_n >= band or held_n < target - cfg.hold_drift_limit_bands * band
 
 
 @dataclass(frozen=True)

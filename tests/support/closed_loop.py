@@ -58,6 +58,12 @@ class ClosedLoop:
         self.last: StepResult | None = None
         self.measurement: Measurement | None = None
 
+    def set_sample_rate(self, sample_rate_hz: float) -> None:
+        """Sample (and step the controller) at ``sample_rate_hz`` from now on: a long hold
+        at a fraction of the driver's rate, as a loaded controller steps (its averages see
+        fewer samples, so more noise), in a fraction of the time."""
+        self.period_s = 1.0 / sample_rate_hz
+
     def measure(self) -> Measurement:
         raw = self.sim.sample()
         calibrated = self.calibration.apply(raw)
