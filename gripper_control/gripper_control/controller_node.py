@@ -56,6 +56,7 @@ from gripper_control.controller import (
     Measurement,
     measurement_from_strain,
 )
+from gripper_control.mode_log import LogLevel, ModeChangeLog
 from gripper_control.modes import (
     JointCommand,
     Mode,
@@ -88,6 +89,9 @@ NODE_PARAMETERS = [
                   'clock (stale or future) counts as a sensor fault, s', 0.01, 3600.0),
     ParameterSpec('contact_max_age_s', 1.0, 'the estimator counts as absent when its last '
                   'contact estimate is older than this, s', 0.05, 60.0),
+    ParameterSpec('reregulation_log_s', 60.0, 'a held grasp\'s re-regulations (HOLDING -> '
+                  'FORCE_CONTROL -> HOLDING) are logged at INFO at most once per this period, '
+                  'with their count, the rest at DEBUG, s', 0.0, 3600.0, read_only=True),
     ParameterSpec('joint_name', OPENING_JOINT_NAME, 'name of the opening joint in joint_states '
                   '(the URDF\'s <prefix>gripper_opening: set it to the prefixed name)'),
     ParameterSpec('frame_id', GRIPPER_FRAME, 'frame of joint_states'),
@@ -129,6 +133,7 @@ class ControllerNode(Node):
         self._last_step_s: float | None = None
         self._last_state_s = 0.0
         self._last_mode: Mode | None = None
+        self._mode_log = ModeChangeLog(self.parameters['reregulation_log_s'])
         self._contact_s: float | None = None
         self._goal_handle = None
         self._rates = RateWindow('steps')
@@ -398,7 +403,12 @@ class ControllerNode(Node):
                 now_s - self._last_state_s >= 1.0 / self.parameters['state_rate_hz']:
             if state.mode != self._last_mode:
                 self._later_fault_kinds.clear()
-                self.get_logger().info(f'{Mode(state.mode).name}: {state.detail}')
+                line = self._mode_log.line(self._last_mode, Mode(state.mode), state.detail,
+                                           now_s)
+                if line.level == LogLevel.INFO:
+                    self.get_logger().info(line.text)
+                else:
+                    self.get_logger().debug(line.text)
             self._last_mode = state.mode
             self._last_state_s = now_s
             self._publish_state(state)
