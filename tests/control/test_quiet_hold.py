@@ -10,6 +10,7 @@ adds what it chased to the true force, and logs two mode changes.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from gripper_control.controller import GripperController
 from gripper_control.modes import LEVEL_MEDIUM, Mode
@@ -34,8 +35,11 @@ def _loop(description, seed: int) -> ClosedLoop:
     return ClosedLoop(sim, GripperController(description), record=False)
 
 
-def test_a_ten_minute_hold_is_left_alone(description):
-    loop = _loop(description, seed=0)
+# Seed 0: the old hold (no hysteresis) left HOLDING on noise after 37 s; seed 1: the gauges
+# drift 0.4 N low by the end, beyond the band (the old hold left it after 86 s).
+@pytest.mark.parametrize('seed', [0, 1])
+def test_a_ten_minute_hold_is_left_alone(description, seed):
+    loop = _loop(description, seed=seed)
     controller, sim = loop.controller, loop.sim
     loop.run(1.0)
     assert controller.set_force(level=LEVEL_MEDIUM, expected_width_m=0.03).success
