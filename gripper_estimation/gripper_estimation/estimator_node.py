@@ -7,7 +7,12 @@ to the core and publishes, stamped with the sample's stamp:
 
 - ``contact`` (gripper_msgs/ContactEstimate, reliable, keep last 10), one per sample;
 - ``finger1/wrench``, ``finger2/wrench`` (geometry_msgs/WrenchStamped, sensor-data QoS) for
-  valid estimates.
+  valid estimates;
+- ``contact_markers`` (visualization_msgs/MarkerArray, reliable, keep last 1) for RViz or
+  Foxglove, at most ``marker_rate_hz`` (default 10, judged on the samples' stamps) while
+  ``markers_enabled``: a sphere at each finger's contact location and an arrow along each
+  finger's force, 1 cm per N, in the finger frames; DELETE when there is no contact
+  (:mod:`gripper_estimation.markers`). Turning them off deletes them once.
 
 A sample the driver marks ``fault=True`` is not given to the core: the estimate is invalid with
 the driver's reason. NaN/inf or wrongly sized strains are refused by the core with a reason;
@@ -31,9 +36,10 @@ count and the last reason.
 
 Parameters (declared with ranges; the gripper description comes from DeclaredParameters):
 ``method`` (model | decoupled | nn), ``model_file`` (empty = the shipped network),
-``calibration_file`` (empty = the report's nominal gauge coefficients), contact
-thresholds, noise sigma, filter window, residual limit, tare window and evidence, start-up
-zero, grasp-check thresholds.
+``calibration_file`` (empty = the report's nominal gauge coefficients), ``markers_enabled``,
+``marker_rate_hz``, ``finger1_frame_id`` / ``finger2_frame_id``, contact thresholds, noise
+sigma, filter window, residual limit, tare window and evidence, start-up zero, grasp-check
+thresholds.
 A bad value or an unloadable model file at start-up ends the node (exit code 2, the reason
 names the parameter or the file). At run time a change is checked first (refused with a
 reason), then recorded; the next sensor sample rebuilds the core with it, keeping the tare.
@@ -53,6 +59,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
 
 from gripper_common.diagnostics import publish_status
 from gripper_common.node_runner import run_node
@@ -69,6 +76,7 @@ from gripper_estimation.estimator import (
 )
 from gripper_estimation.gauge_calibration import GaugeSensitivity
 from gripper_estimation.grasp import GraspClass, GraspConfig
+from gripper_estimation.markers import StampRateLimiter, contact_markers, deleted_markers
 from gripper_estimation.messages import (
     estimate_message,
     invalid_estimate,
@@ -80,6 +88,9 @@ from gripper_estimation.tare import TareConfig
 from gripper_msgs.msg import ContactEstimate, SensorReadings
 
 _DEFAULTS = ContactEstimatorConfig()
+# The URDF's finger frames (gripper_description/urdf, before its prefix): the frames of
+# finger{1,2}/wrench and of contact_markers.
+FINGER_FRAMES = ('gripper_finger1', 'gripper_finger2')
 
 NODE_PARAMETERS = [
     ParameterSpec('method', _DEFAULTS.method,
@@ -122,14 +133,30 @@ NODE_PARAMETERS = [
     ParameterSpec('object_width_m', 0.0,
                   'width of the object to hold, checked against the opening, m (0 = unknown, '
                   'no check)', 0.0, 0.2),
-    ParameterSpec('finger1_frame_id', 'gripper_finger1', 'frame of finger1/wrench'),
-    ParameterSpec('finger2_frame_id', 'gripper_finger2', 'frame of finger2/wrench'),
+    ParameterSpec('finger1_frame_id', FINGER_FRAMES[0],
+                  'frame of finger1/wrench and of its contact_markers (the URDF\'s '
+                  '<prefix>gripper_finger1)'),
+    ParameterSpec('finger2_frame_id', FINGER_FRAMES[1],
+                  'frame of finger2/wrench and of its contact_markers (the URDF\'s '
+                  '<prefix>gripper_finger2)'),
+    ParameterSpec('markers_enabled', True,
+                  'publish contact_markers (visualization_msgs/MarkerArray: contact spheres '
+                  'and force arrows, 1 cm per N); false deletes them once'),
+    ParameterSpec('marker_rate_hz', 10.0,
+                  'at most this many contact_markers per second, on the samples\' stamps, Hz',
+                  0.1, 100.0),
 ]
 # Parameters that go into the core's configuration (a change rebuilds the core).
 CORE_PARAMETERS = frozenset(spec.name for spec in NODE_PARAMETERS) - {
-    'finger1_frame_id', 'finger2_frame_id'}
+    'finger1_frame_id', 'finger2_frame_id', 'markers_enabled', 'marker_rate_hz'}
 CONTACT_QOS = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
                          reliability=ReliabilityPolicy.RELIABLE)
+# Displays want the latest markers, not a backlog.
+MARKER_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                        reliability=ReliabilityPolicy.RELIABLE)
+# A display drops markers this many marker periods (at least 1 s) after the last ones, so
+# they vanish if the estimator stops.
+MARKER_LIFETIME_PERIODS = 3.0
 DIAGNOSTICS_PERIOD_S = 1.0
 
 
@@ -205,6 +232,8 @@ class EstimatorNode(Node):
         self._invalid_count = 0
         self._last_invalid_reason = ''
         self._rates = RateWindow('input', 'estimate')
+        self._marker_limiter = StampRateLimiter()
+        self._markers_shown = False     # whether the last markers published had any ADD
         self.add_on_set_parameters_callback(self._check_parameters)
         self.parameters.on_change(self._record_parameters)
 
@@ -212,6 +241,7 @@ class EstimatorNode(Node):
         self.wrench_pubs = [
             self.create_publisher(WrenchStamped, f'finger{i}/wrench', qos_profile_sensor_data)
             for i in (1, 2)]
+        self.markers_pub = self.create_publisher(MarkerArray, 'contact_markers', MARKER_QOS)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.sensors_sub = self.create_subscription(
             SensorReadings, 'sensors', self._on_sensors, qos_profile_sensor_data)
@@ -289,12 +319,30 @@ class EstimatorNode(Node):
         self._last_estimate = estimate
         self._estimates += 1
         self._rates.count('estimate')
+        frames = (self.parameters['finger1_frame_id'], self.parameters['finger2_frame_id'])
+        self._publish_markers(estimate, frames)
         if result is not None and result.valid:
-            frames = (self.parameters['finger1_frame_id'], self.parameters['finger2_frame_id'])
             for publisher, wrench in zip(
                     self.wrench_pubs, wrench_messages(result, message.header.stamp, frames),
                     strict=True):
                 publisher.publish(wrench)
+
+    def _publish_markers(self, estimate: ContactEstimate, frames: tuple[str, str]) -> None:
+        """contact_markers at most at marker_rate_hz on the stamps; once all-DELETE when the
+        markers were turned off while some were shown."""
+        if not self.parameters['markers_enabled']:
+            if self._markers_shown:
+                self.markers_pub.publish(deleted_markers(estimate.header.stamp, frames))
+                self._markers_shown = False
+            self._marker_limiter.reset()
+            return
+        rate_hz = self.parameters['marker_rate_hz']
+        if not self._marker_limiter.due(header_stamp_s(estimate), rate_hz):
+            return
+        markers = contact_markers(estimate, frames, lifetime_s=max(
+            1.0, MARKER_LIFETIME_PERIODS / rate_hz))
+        self.markers_pub.publish(markers)
+        self._markers_shown = any(m.action == m.ADD for m in markers.markers)
 
     # tare ---------------------------------------------------------------------------------
     def _on_tare(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:

@@ -19,6 +19,7 @@ from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from std_srvs.srv import Trigger
+from visualization_msgs.msg import Marker, MarkerArray
 
 from gripper_common.reasons import parse_coded
 from gripper_description.description import GripperDescription
@@ -288,6 +289,117 @@ def test_wrench_topics_carry_finger_forces(shared_estimator, ros):
         assert torque.x == pytest.approx(finger.location.y * force.z, abs=0.01)
 
 
+def _markers_by_key(array: MarkerArray) -> dict[tuple[str, int], Marker]:
+    return {(m.ns, m.id): m for m in array.markers}
+
+
+def _arrow_length_m(marker: Marker) -> float:
+    start, end = marker.points
+    return math.dist((start.x, start.y, start.z), (end.x, end.y, end.z))
+
+
+def _marker_arrays_of(collector, stamps, what: str, timeout_s: float = 10.0):
+    """The contact_markers arrays stamped with one of ``stamps`` (waits for one)."""
+    wanted = set(stamps)
+
+    def found():
+        hits = [a for a in collector.snapshot() if a.markers and
+                stamp_ns(a.markers[0]) in wanted]
+        return hits or None
+    return wait_until(found, timeout_s, what)
+
+
+def _check_marker_spacing(collector, min_period_s: float) -> None:
+    """Judged on the stamps: no two arrays closer than the marker period."""
+    stamps = sorted({stamp_ns(a.markers[0]) for a in collector.snapshot() if a.markers})
+    assert len(stamps) >= 2, stamps
+    gaps_s = [(b - a) * 1e-9 for a, b in zip(stamps, stamps[1:], strict=False)]
+    assert min(gaps_s) >= min_period_s - 1e-6, gaps_s
+
+
+def test_contact_markers_follow_the_force(shared_estimator, ros):
+    """contact_markers: a sphere at each contact and an arrow 1 cm per N along each force,
+    in the finger frames, at most 10 per second on the stamps; all DELETE once released."""
+    stream, contact = shared_estimator
+    markers = ros.subscribe(MarkerArray, f'{SHARED_NS}/contact_markers', RELIABLE)
+    wait_until(lambda: ros.node.count_publishers(f'{SHARED_NS}/contact_markers') > 0, 10.0,
+               'the contact_markers publisher')
+    lengths_m = {}
+    for force_n in (6.0, 18.0):
+        case = contact_case((0.0, 0.0, force_n), (0.0005, CENTRE_Y_M + 0.003))
+        stamps = stream.send(strains_of(case), 160)
+        last_estimate_for(contact, stamps)
+        array = _marker_arrays_of(markers, stamps[80:], f'markers of the {force_n} N grasp')[-1]
+        by_key = _markers_by_key(array)
+        assert len(by_key) == 4, array
+        for index in (1, 2):
+            sphere, arrow = by_key[('contact_location', index)], by_key[('contact_force', index)]
+            for marker in (sphere, arrow):
+                assert marker.header.frame_id == f'gripper_finger{index}'
+                assert marker.action == Marker.ADD, marker
+            assert sphere.type == Marker.SPHERE and arrow.type == Marker.ARROW
+            assert sphere.pose.position.x == pytest.approx(0.0005, abs=5e-4)
+            assert sphere.pose.position.y == pytest.approx(0.003, abs=5e-4)
+            assert arrow.points[1].z - arrow.points[0].z == pytest.approx(0.01 * force_n,
+                                                                          abs=0.002)
+            lengths_m[(force_n, index)] = _arrow_length_m(arrow)
+    for index in (1, 2):
+        assert lengths_m[(18.0, index)] / lengths_m[(6.0, index)] == pytest.approx(3.0,
+                                                                                   rel=0.05)
+    _check_marker_spacing(markers, 0.1)
+
+    stamps = stream.send(np.zeros(8), 60)
+    released = last_estimate_for(contact, stamps)
+    assert not any(f.in_contact for f in released.fingers), released.grasp_detail
+    array = _marker_arrays_of(markers, stamps[30:], 'markers after the release')[-1]
+    assert [m.action for m in array.markers] == [Marker.DELETE] * 4, array
+
+
+def test_contact_markers_prefixed_frames_rate_and_switch(launch, ros):
+    """The URDF prefix on the frames (as gripper.launch.py prefix:=left_ sets them), the
+    marker rate, refusing a rate out of range, and markers_enabled:=false deleting them."""
+    namespace = '/est_markers'
+    start_estimator(launch, ros, namespace, 'finger1_frame_id:=left_gripper_finger1',
+                    'finger2_frame_id:=left_gripper_finger2', 'marker_rate_hz:=2.0')
+    stream = Stream(ros, namespace)
+    stream.wait_matched()
+    contact = ros.subscribe(ContactEstimate, f'{namespace}/contact', RELIABLE)
+    markers = ros.subscribe(MarkerArray, f'{namespace}/contact_markers', RELIABLE)
+    wait_until(lambda: ros.node.count_publishers(f'{namespace}/contact_markers') > 0, 10.0,
+               'the contact_markers publisher')
+    stream.send(np.zeros(8), 100, opening_m=0.06)   # the start-up zero, fingers free
+    case, _, _ = CASES['proper_centred_12N']
+    stamps = stream.send(strains_of(case), 400)     # 1.6 s of samples: 3-4 arrays at 2 Hz
+    last_estimate_for(contact, stamps)
+    array = _marker_arrays_of(markers, stamps[200:], 'markers of the grasp')[-1]
+    for marker in array.markers:
+        assert marker.header.frame_id == f'left_gripper_finger{marker.id}', marker
+        assert marker.action == Marker.ADD, marker
+    _check_marker_spacing(markers, 0.5)
+
+    (result,) = _set_parameters(ros, namespace, marker_rate_hz=500.0)
+    assert not result.successful
+    assert 'marker_rate_hz' in result.reason and '100.0' in result.reason, result.reason
+
+    (result,) = _set_parameters(ros, namespace, markers_enabled=False)
+    assert result.successful, result.reason
+    stamps = stream.send(strains_of(case), 200)
+    last_estimate_for(contact, stamps)
+    (deleted,) = _marker_arrays_of(markers, stamps, 'the markers deleted when turned off')
+    assert [m.action for m in deleted.markers] == [Marker.DELETE] * 4, deleted
+    assert {m.header.frame_id for m in deleted.markers} == {'left_gripper_finger1',
+                                                            'left_gripper_finger2'}
+    assert stamp_ns(deleted.markers[0]) == stamps[0], 'deleted on the first sample after'
+
+
+def test_bad_marker_rate_at_start_up_exits_2(launch):
+    process = launch('estimator', '--ros-args', '-r', '__ns:=/est_bad_rate',
+                     '-p', 'marker_rate_hz:=0.0')
+    assert process.wait(20.0) == 2, process.log()
+    log = process.log()
+    assert 'marker_rate_hz' in log and '0.1' in log, log
+
+
 # Tests that need an estimator of their own ---------------------------------------------------
 def test_tare_refused_in_contact_accepted_without(launch, ros):
     namespace = '/est_tare'
@@ -436,7 +548,10 @@ def test_missing_model_file_at_start_up_exits_2(launch, tmp_path):
 def _set_parameters(ros, namespace: str, **values):
     parameters = []
     for name, value in values.items():
-        if isinstance(value, str):
+        if isinstance(value, bool):
+            parameter_value = ParameterValue(type=ParameterType.PARAMETER_BOOL,
+                                             bool_value=value)
+        elif isinstance(value, str):
             parameter_value = ParameterValue(type=ParameterType.PARAMETER_STRING,
                                              string_value=value)
         else:
