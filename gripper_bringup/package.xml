@@ -21,6 +21,8 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
+  <exec_depend>control_msgs</exec_depend>
+  <exec_depend>action_msgs</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 
   <exec_depend>gripper_common</exec_depend>

@@ -21,5 +21,6 @@ setup(data_files=[
     (f'share/{PACKAGE}', ['package.xml']),
     *shared(f'{PACKAGE}/config/*.yaml', 'config'),
     *shared('launch/*.py', 'launch'),
+    *shared('examples/*.py', 'examples'),
     *venv_shims,
 ])

@@ -5,7 +5,9 @@ Arguments (the same as ``gripper up``): backend:=sim|serial|virtual (default sim
 suite's config/suite_params.yaml), scenario:=centred (sim and virtual), description:=true
 (also start robot_state_publisher with gripper_description's URDF, expanded by xacro, so the
 finger frames of finger1/wrench and finger2/wrench are on /tf), prefix:=left_ (the URDF's
-frame and joint prefix; the controller then publishes ``<prefix>gripper_opening``).
+frame and joint prefix; the controller then publishes ``<prefix>gripper_opening`` in frame
+``<prefix>gripper``, and the estimator its wrenches and contact_markers in
+``<prefix>gripper_finger1/2``).
 """
 import os
 
@@ -16,6 +18,7 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from gripper_control.controller_node import GRIPPER_FRAME, OPENING_JOINT_NAME
+from gripper_estimation.estimator_node import FINGER_FRAMES
 
 
 def _robot_state_publisher(namespace: str, prefix: str) -> Node:
@@ -42,6 +45,8 @@ def _suite(context):
     actions = [_robot_state_publisher(namespace, prefix)] if description else []
     controller_params = [{'joint_name': prefix + OPENING_JOINT_NAME,
                           'frame_id': prefix + GRIPPER_FRAME}] if prefix else []
+    estimator_params = [{'finger1_frame_id': prefix + FINGER_FRAMES[0],
+                         'finger2_frame_id': prefix + FINGER_FRAMES[1]}] if prefix else []
     driver_params = {'backend': 'sim', 'sim.scenario': scenario}
     if backend in ('serial', 'virtual'):
         if backend == 'virtual':
@@ -58,7 +63,8 @@ def _suite(context):
             package=package, executable=executable, namespace=namespace, output='screen',
             respawn=True, respawn_delay=1.0,
             parameters=params + ([driver_params] if executable == 'driver' else [])
-            + (controller_params if executable == 'controller' else [])))
+            + (controller_params if executable == 'controller' else [])
+            + (estimator_params if executable == 'estimator' else [])))
     return actions
 
 
