@@ -92,9 +92,11 @@ from gripper_control.controller_node import OPENING_JOINT_NAME  # noqa: E402
 
 urdf = xacro.process_file(str(share / 'urdf/gripper.xacro'), mappings={'prefix': 'left_'}).toxml()
 assert f'name="left_{OPENING_JOINT_NAME}"' in urdf and 'name="left_gripper_finger1"' in urdf
-launch = pathlib.Path(get_package_share_directory('gripper_bringup'), 'launch',
-                      'gripper.launch.py')
-compile(launch.read_text(), str(launch), 'exec')
+bringup = pathlib.Path(get_package_share_directory('gripper_bringup'))
+for name in ('launch/gripper.launch.py', 'launch/two_grippers.launch.py',
+             'examples/gripper_cmd_client.py'):
+    compile((bringup / name).read_text(), str(bringup / name), 'exec')
+assert (bringup / 'config/moveit_controllers.yaml').is_file()
 print('[colcon-check] ok:', SensorReadings.__name__, GripperCommand.__name__, 'import;',
       'the URDF expands; every package found under', install)
 PY
