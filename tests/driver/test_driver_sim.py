@@ -64,8 +64,10 @@ def test_clamp_and_non_finite_refusal(ros, driver):
     commander.hold(5.0, 0.3)
     commander.hold(math.nan, 0.1)
     commander.hold(math.inf, 0.1)
+    # 20 non-finite commands were sent; diagnostics come at their own rate, so wait for them
+    wait_until(lambda: int(driver_diagnostics(ros)['guard_refused_non_finite']) >= 10, 15.0,
+               'at least 10 non-finite commands counted on /diagnostics')
     values = driver_diagnostics(ros)
-    assert int(values['guard_refused_non_finite']) >= 10
     assert int(values['guard_clamped']) >= 10
     assert all(abs(m.armature_voltage) <= 24.0 for m in readings.snapshot())
 
@@ -79,6 +81,10 @@ def test_slew_rate_limits_the_applied_voltage(ros, launch):
     voltages = [m.armature_voltage for m in messages]
     stamps = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in messages]
     for k in range(1, len(messages) - 1):
+        if voltages[k + 1] == 0.0:
+            # the command timeout zeroes at once, by design (safety.py): on a loaded machine
+            # the commands of a 0.5 s hold can pause longer than command_timeout_s
+            continue
         # the voltage in sample k+1 was computed one loop period before it was sampled, so the
         # change from sample k is bounded by the slew over the two periods around k
         assert abs(voltages[k + 1] - voltages[k]) <= 100.0 * (stamps[k + 1] - stamps[k - 1]) \

@@ -111,6 +111,18 @@ class Stream:
         return stamps
 
 
+def call_tare(ros, stream, service: str, strain, opening_m: float = 0.04, attempts: int = 5):
+    """Call ``service`` as a client would: on ``too_few_readings`` ("retry shortly": readings
+    lost on a loaded machine) send 100 more of ``strain`` and call again."""
+    for _ in range(attempts):
+        reply = ros.call(Trigger, service, Trigger.Request())
+        code = parse_coded(reply.message, TareEvidence, TareRefusal)[0]
+        if reply.success or code is not TareRefusal.TOO_FEW_READINGS:
+            return reply
+        stream.send(strain, 100, opening_m=opening_m)
+    return reply
+
+
 def stamp_ns(message) -> int:
     return message.header.stamp.sec * 10**9 + message.header.stamp.nanosec
 
@@ -419,14 +431,14 @@ def test_tare_refused_in_contact_accepted_without(launch, ros):
     in_contact = last_estimate_for(contact, stream.send(strains_of(case, offsets), 80))
     assert all(f.in_contact for f in in_contact.fingers)
 
-    reply = ros.call(Trigger, f'{namespace}/tare', Trigger.Request())
+    reply = call_tare(ros, stream, f'{namespace}/tare', strains_of(case, offsets))
     assert not reply.success
     assert parse_coded(reply.message, TareRefusal)[0] is TareRefusal.IN_CONTACT, reply.message
     assert 'in contact' in reply.message and 'finger' in reply.message, reply.message
 
     released = last_estimate_for(contact, stream.send(free, 320))
     assert released.grasp == ContactEstimate.NO_CONTACT, released.grasp_detail
-    reply = ros.call(Trigger, f'{namespace}/tare', Trigger.Request())
+    reply = call_tare(ros, stream, f'{namespace}/tare', free)
     assert reply.success, reply.message
 
     # After the tare the offsets are gone: the estimate matches the true forces again (an
@@ -479,7 +491,7 @@ def test_issue_21_open_gripper_with_offsets_is_tared(launch, ros):
         assert not any(f.in_contact for f in estimate.fingers), estimate.grasp_detail
         assert estimate.grasp == ContactEstimate.NO_CONTACT, estimate.grasp_detail
 
-    reply = ros.call(Trigger, '/est_issue21/tare', Trigger.Request())
+    reply = call_tare(ros, stream, '/est_issue21/tare', ISSUE_21_OFFSETS, opening_m=0.06)
     assert reply.success, reply.message
     code, text = parse_coded(reply.message, TareEvidence, TareRefusal)
     assert code is TareEvidence.FREE_BY_OPENING, reply.message
@@ -502,7 +514,7 @@ def test_tare_free_on_the_users_word(launch, ros):
     free = strains_of(CASES['no_contact'][0], offsets)
     last_estimate_for(contact, stream.send(free, 260))
 
-    reply = ros.call(Trigger, f'{namespace}/tare', Trigger.Request())
+    reply = call_tare(ros, stream, f'{namespace}/tare', free)
     assert not reply.success
     assert parse_coded(reply.message, TareRefusal)[0] is TareRefusal.NO_EVIDENCE, reply.message
     assert 'tare_free' in reply.message, reply.message
