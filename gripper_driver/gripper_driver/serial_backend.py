@@ -134,17 +134,28 @@ class SerialBackend(Backend):
     def _send_final_zero(self) -> None:
         """The zero of a close, not dropped as a loop's command may be (write_timeout=0):
         written with a bounded timeout and drained to the device before the port closes."""
+        error = self._write_command(0.0, None, timeout_s=FINAL_ZERO_TIMEOUT_S, drain=True)
+        if error is not None:
+            self._detail = f'{self._port_name}: final zero failed ({error})'
+
+    def _write_command(self, voltage_v: float, lease_s: float | None,
+                       timeout_s: float | None = None, drain: bool = False) -> Exception | None:
+        """Write one COMMAND frame (with ``timeout_s`` as the write timeout, ``drain``: wait
+        until it has gone out); the port's error, or None (also without a port)."""
         with self._write_lock:
             port = self._port
             if port is None:
-                return
+                return None
             self._sequence += 1
             try:
-                port.write_timeout = FINAL_ZERO_TIMEOUT_S
-                port.write(encode_command(self._sequence, 0.0))
-                port.flush()
+                if timeout_s is not None:
+                    port.write_timeout = timeout_s
+                port.write(encode_command(self._sequence, voltage_v, lease_s))
+                if drain:
+                    port.flush()
             except (OSError, serial.SerialException) as error:
-                self._detail = f'{self._port_name}: final zero failed ({error})'
+                return error
+        return None
 
     def poll(self, now_s: float) -> list[RawSample]:
         with self._lock:
@@ -155,18 +166,12 @@ class SerialBackend(Backend):
     def apply_voltage(self, voltage_v: float, lease_s: float | None = None) -> None:
         """Send a COMMAND frame; a full output buffer drops it (counted), a failed port is
         left to the reader thread to close and reopen."""
-        with self._write_lock:
-            port = self._port
-            if port is None:
-                return
-            self._sequence += 1
-            try:
-                port.write(encode_command(self._sequence, voltage_v, lease_s))
-            except serial.SerialTimeoutException:
-                self._dropped_commands += 1
-            except (OSError, serial.SerialException) as error:
-                self._detail = f'{self._port_name}: write failed ({error})'
-                self._write_failed = True
+        error = self._write_command(voltage_v, lease_s)
+        if isinstance(error, serial.SerialTimeoutException):
+            self._dropped_commands += 1
+        elif error is not None:
+            self._detail = f'{self._port_name}: write failed ({error})'
+            self._write_failed = True
 
     def link_state(self) -> LinkState:
         counters = self._parser.counters

@@ -404,14 +404,6 @@ def test_contact_markers_prefixed_frames_rate_and_switch(launch, ros):
     assert stamp_ns(deleted.markers[0]) == stamps[0], 'deleted on the first sample after'
 
 
-def test_bad_marker_rate_at_start_up_exits_2(launch):
-    process = launch('estimator', '--ros-args', '-r', '__ns:=/est_bad_rate',
-                     '-p', 'marker_rate_hz:=0.0')
-    assert process.wait(20.0) == 2, process.log()
-    log = process.log()
-    assert 'marker_rate_hz' in log and '0.1' in log, log
-
-
 # Tests that need an estimator of their own ---------------------------------------------------
 def test_tare_refused_in_contact_accepted_without(launch, ros):
     namespace = '/est_tare'
@@ -534,12 +526,15 @@ def test_tare_free_on_the_users_word(launch, ros):
     assert estimate.holding_force == pytest.approx(12.0, abs=0.15)
 
 
-def test_bad_method_at_start_up_exits_2(launch):
-    process = launch('estimator', '--ros-args', '-r', '__ns:=/est_bad_method',
-                     '-p', 'method:=bogus')
+@pytest.mark.parametrize('namespace,parameter,says', [
+    ('/est_bad_method', 'method:=bogus', ('method', 'bogus')),
+    ('/est_bad_rate', 'marker_rate_hz:=0.0', ('marker_rate_hz', '0.1')),
+], ids=['method', 'marker_rate'])
+def test_bad_parameter_at_start_up_exits_2(launch, namespace, parameter, says):
+    process = launch('estimator', '--ros-args', '-r', f'__ns:={namespace}', '-p', parameter)
     assert process.wait(20.0) == 2, process.log()
     log = process.log()
-    assert 'method' in log and 'bogus' in log, log
+    assert all(word in log for word in says), log
 
 
 def test_missing_model_file_at_start_up_exits_2(launch, tmp_path):
