@@ -105,7 +105,7 @@ class Commander:
     def hold(self, voltage_v: float, seconds: float, period_s: float = 0.01) -> None:
         end = time.monotonic() + seconds
         while time.monotonic() < end:
-            self._publish(voltage_v)
+            self.publish(voltage_v)
             time.sleep(period_s)
 
     def hold_until(self, voltage_v: float, done, timeout_s: float, what: str,
@@ -116,10 +116,11 @@ class Commander:
             if time.monotonic() > end:
                 raise TimeoutError(f'timed out after {timeout_s} s commanding {voltage_v} V '
                                    f'waiting for {what}')
-            self._publish(voltage_v)
+            self.publish(voltage_v)
             time.sleep(period_s)
 
-    def _publish(self, voltage_v: float) -> None:
+    def publish(self, voltage_v: float) -> None:
+        """One command, stamped now."""
         message = ArmatureCommand(voltage=voltage_v)
         message.header.stamp = self.clock.now().to_msg()
         self.publisher.publish(message)

@@ -22,6 +22,7 @@ from support.processes import wait_until
 from support.suite import Commander, VirtualDevice, sensors, start_driver, start_suite
 
 pytestmark = pytest.mark.system
+BENCH_DIR = os.path.join(os.path.dirname(__file__), os.pardir, os.pardir, 'bench')
 SIGNALS = [pytest.param(signal.SIGINT, id='SIGINT'), pytest.param(signal.SIGTERM, id='SIGTERM')]
 # A stop (teardown included) takes well under a second on a quiet machine; the margin is
 # for a loaded one.
@@ -53,7 +54,7 @@ class CommandStream:
 
     def _run(self) -> None:
         while not self._stop.wait(0.01):
-            self._commander._publish(self._voltage_v)
+            self._commander.publish(self._voltage_v)
 
     def close(self) -> None:
         self._stop.set()
@@ -132,3 +133,34 @@ def test_recorder_finishes_a_readable_mcap(ros, launch, tmp_path, sig):
     assert counts.get('/sensors', 0) == printed['/sensors'], (counts, printed)
     assert summary.statistics.message_count == sum(printed.values()), (summary.statistics,
                                                                        printed)
+
+
+def _processes_naming(word: str) -> list[str]:
+    """Command lines of the live processes that contain ``word``."""
+    found = []
+    for entry in os.listdir('/proc'):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f'/proc/{entry}/cmdline', 'rb') as cmdline:
+                text = cmdline.read().replace(b'\0', b' ').decode(errors='replace')
+        except OSError:
+            continue
+        if word in text:
+            found.append(text)
+    return found
+
+
+def test_bench_soak_stops_with_its_suite_on_sigterm(launch):
+    """The bench that was seen to abort at exit: SIGTERM mid-measurement ends it with exit 0,
+    no traceback, and no process of the suite it started left running."""
+    namespace = '/bench_sigterm'
+    bench = launch(os.path.join(BENCH_DIR, 'bench_soak.py'), '--duration', '120',
+                   '--warmup', '1', '--backend', 'sim', '--rate-hz', '500',
+                   '--namespace', namespace, '--domain-id', '97', script=True,
+                   label='bench_soak')
+    wait_until(lambda: 'measuring for' in bench.log(), 90.0, 'the soak measuring')
+    log = stop_with(bench, signal.SIGTERM)
+    assert 'interrupted' in log, log[-3000:]
+    assert not [line for line in _processes_naming(namespace) if 'bench_soak' not in line], \
+        _processes_naming(namespace)
