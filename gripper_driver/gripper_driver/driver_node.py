@@ -241,7 +241,10 @@ class DriverNode(LifecycleNode):
         voltage_v = self.guard.update(now_s, None if fault else opening_m, fault)
         backend.apply_voltage(voltage_v, self.guard.lease_s(now_s))
         for sample in samples:
-            self._publish_sample(sample, fault)
+            # A sample flagged as a fault carries the voltage sent now (zero): the message
+            # says the driver has zeroed the motor. Samples read before a link fault was seen
+            # (a stalled tick polls a batch) would otherwise report the voltage of their time.
+            self._publish_sample(sample, fault, armature_voltage_v=voltage_v if fault else None)
         if not samples and fault and self._last_sample is not None:
             # No fresh data (link down, stale): repeat the last reading flagged as a fault,
             # with the voltage the driver is sending now (zero) rather than a stale one.

@@ -65,7 +65,9 @@ def test_move_reaches_target_without_overshoot(open_chain):
     time.sleep(0.3)
     openings = [m.opening for m in chain.truth.snapshot()]
     assert start > 0.045
-    assert min(openings) > 0.03 - 1e-4, 'overshoot beyond 0.1 mm'
+    # 0.1 mm is judged in simulated time (tests/control/test_closed_loop.py); here the
+    # latency is the machine's (0.165 mm was seen on a loaded one), so the stop tolerance.
+    assert min(openings) > 0.03 - 5e-4, 'overshoot beyond 0.5 mm'
     assert abs(chain.truth.latest().opening - 0.03) <= 5e-4
 
 
