@@ -34,6 +34,14 @@ band. Opening in small steps to shed force does not: the motor first crosses the
 the fingers locked, then drags them open at speed, and the gauges report the drop late, so a
 step sheds several newtons at once (a 13.5 N hold asked for 12 N fell to 0.7 N; closing again
 across the backlash overshot to 14.7 N, and the cycle ratcheted).
+
+Loop delay. The stop test leads the force by ``stop_lead_s`` for the delay from a sample to the
+0 V it causes; through DDS and a loaded CPU that delay can be 50-100 ms, and the force goes on
+rising for it (measured: 12 N asked, 12.6-13.6 N held, re-grasped, the same again). The delay
+is read from its effect: a settled force above the force the stop test predicted, divided by
+the rise rate at the stop, is delay the lead lacked. :attr:`ForceRegulator.learnt_lead_s` adds
+it to the lead of the next stop (learnt on every stop, at least 0, at most ``MAX_LEARNT_LEAD_S``;
+it outlives a grasp, as the delay does), so a re-grasp lands in the band.
 """
 from __future__ import annotations
 
@@ -42,6 +50,9 @@ import enum
 from dataclasses import dataclass
 
 from gripper_control.config_fields import flag, param
+
+MAX_LEARNT_LEAD_S = 0.3       # the lead a delay can add to the stop test, s
+MIN_LEARNING_RISE_N_PER_S = 1.0   # a slower rise at the stop teaches nothing about the delay
 
 
 class Phase(enum.Enum):
@@ -112,6 +123,7 @@ class ForceRegulator:
         self.config = config or ForceControlConfig()
         self.target_n: float | None = None
         self.regrasps = 0
+        self.learnt_lead_s = 0.0
         self.reset()
 
     def reset(self) -> None:
@@ -123,6 +135,7 @@ class ForceRegulator:
         self._average_n: float | None = None
         self._stop_force_n: float | None = None
         self._closing_from_n: float | None = None
+        self._stop_prediction: tuple[float, float] | None = None   # (predicted N, rise N/s)
         self._phase_s = 0.0
         self.hold_off_s = 0.0
         self.drive_n = 0.0
@@ -159,6 +172,7 @@ class ForceRegulator:
         self.engaged_closing = engaged_closing
         self._average_n = None
         self._history.clear()
+        self._stop_prediction = None
         self._enter(Phase.SETTLING if settle_first else Phase.CLOSING)
 
     def _enter(self, phase: Phase) -> None:
@@ -212,7 +226,7 @@ class ForceRegulator:
         if self._closing_from_n is None:
             self._closing_from_n = force_n
         error = target - self._stop_force_n
-        lead_s = cfg.stop_lead_s + cfg.stop_average_s
+        lead_s = cfg.stop_lead_s + cfg.stop_average_s + self.learnt_lead_s
         # A stop needs progress too: half the gap from where this closing began, so noise
         # cannot stop a drive that has not yet moved the screw.
         progressed = self._stop_force_n - self._closing_from_n >= \
@@ -222,7 +236,9 @@ class ForceRegulator:
                 # The drive that was moving the fingers, less the force they made: friction.
                 self.friction_n = self.drive_n - force_n
             self.drive_n = 0.0
+            predicted_n = self._stop_force_n + lead_s * rising
             self._enter(Phase.SETTLING)
+            self._stop_prediction = (predicted_n, rising)
             return ForceOutput(0.0, False, f'settling at {force_n:.2f} N '
                                            f'(target {target:.2f} N)')
         self.engaged_closing = True
@@ -242,6 +258,8 @@ class ForceRegulator:
             return ForceOutput(0.0, False, f'settling at {force_n:.2f} N '
                                            f'(target {target:.2f} N)')
         settled = self.phase == Phase.SETTLING
+        if settled:
+            self._learn_lead(held_n)
         # Held at 0 V, the self-locking screw lets the force fall (the object creeps or
         # slips) but never rise: a held force that reads higher is the gauges drifting, not
         # a force to shed (a re-grasp for it would swap a drift for an impact).
@@ -274,6 +292,17 @@ class ForceRegulator:
         else:
             drift = ''
         return ForceOutput(0.0, True, f'holding {held_n:.2f} N (target {target:.2f} N){drift}')
+
+    def _learn_lead(self, held_n: float) -> None:
+        """After a stop has settled: the force held beyond the prediction, over the rise
+        rate, is lead the stop test lacked (module docstring, loop delay)."""
+        if self._stop_prediction is None:
+            return
+        predicted_n, rising = self._stop_prediction
+        self._stop_prediction = None
+        if rising >= MIN_LEARNING_RISE_N_PER_S:
+            self.learnt_lead_s = min(max(self.learnt_lead_s + (held_n - predicted_n) / rising,
+                                         0.0), MAX_LEARNT_LEAD_S)
 
     def _held(self, held_n: float) -> bool:
         """HELD: whether the held force ``held_n`` (averaged) lost force for real, so that it

@@ -37,7 +37,10 @@ class Estimate:
     """What the supervisor sees each cycle (SI; forces are the largest finger's F_z, eq. 4.45).
 
     ``force_n`` is low-pass filtered for regulation, ``contact_force_n`` (largest finger,
-    lightly filtered) is for fast contact detection.
+    lightly filtered) is for fast contact detection. ``voltage_v`` is the last commanded
+    voltage, ``applied_voltage_v`` the one the driver reports applying with this sample (None:
+    not reported): a stall is a motor that gets a voltage and does not move, not a command
+    that has not reached it yet (a publisher not yet matched, a late link).
     """
 
     time_s: float
@@ -46,6 +49,13 @@ class Estimate:
     force_n: float
     contact_force_n: float
     voltage_v: float
+    applied_voltage_v: float | None = None
+
+    @property
+    def driving(self) -> bool:
+        """The motor gets more than the stall test's 2 V (Coulomb friction needs 0.55 V)."""
+        applied = self.voltage_v if self.applied_voltage_v is None else self.applied_voltage_v
+        return abs(applied) > 2.0
 
 
 @dataclass(frozen=True)
@@ -326,7 +336,9 @@ class Supervisor:
         out = self.positioner.command(e.opening_m, e.velocity_m_per_s, self._dt_s)
         if out.at_target:
             return self._arrived(e, target)
-        if self.stall.update(e.time_s, abs(target - e.opening_m), abs(e.voltage_v) > 2.0):
+        if out.overshot:     # past the target: the fingers move, whatever the window says
+            self.stall.reset()
+        if self.stall.update(e.time_s, abs(target - e.opening_m), e.driving):
             if abs(target - e.opening_m) <= self.config.positioning.restart_error_m:
                 # Friction holds the fingers this close to the target (where the positioner
                 # would not restart a move either): arrived, not an obstacle.
@@ -404,7 +416,7 @@ class Supervisor:
             # The object's face may be anywhere in the gap above the goal (a squeeze goal
             # lies inside the object): never faster than the search speed there.
             speed = min(speed, cfg.search_speed_m_per_s)
-        if self.stall.update(e.time_s, e.opening_m - self.stroke_min_m, abs(e.voltage_v) > 2.0):
+        if self.stall.update(e.time_s, e.opening_m - self.stroke_min_m, e.driving):
             self.stalled = True
             self.stop(f'no contact found: stalled at {e.opening_m:.4f} m while closing with '
                       f'{e.contact_force_n:.1f} N')

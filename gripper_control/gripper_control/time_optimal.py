@@ -20,6 +20,15 @@ mid-motion and parameter error. The braking branch is followed by tracking the s
 ``w_ref(d) = d_brake^-1(d)`` (position feedback on the curve, as in a proximate time-optimal
 servo), with a linear tail ``w_ref = k d`` near the target so the voltage goes to zero
 continuously; a slew limit ramps +U to -U instead of jumping.
+
+Loop delay. The switching curve assumes a delay of ``latency_s`` (6 ms: sample-and-hold and
+ramp) and the speed loop's bandwidth K_v = 60 1/s needs the delay well under 1/K_v. Through DDS,
+a serial link and a loaded CPU the delay from a sample to the voltage it causes can be ten times
+that (measured: 50 ms of sample delay made a 2.4 mm move chatter at +/-24 V around its target
+for 30 s). The delay is not measurable from one end of the loop, but its effect is: an overshoot
+past the target beyond the tolerance. Each overshoot doubles the delay the positioner assumes
+and halves its gains k and K_v (gain scheduling on the observed limit cycle, up to
+``MAX_DELAY_DOUBLINGS``); a move that ends without overshoot takes one doubling back.
 """
 from __future__ import annotations
 
@@ -31,6 +40,11 @@ from scipy.special import lambertw
 
 from gripper_control.config_fields import param
 from gripper_description.description import GripperDescription
+
+# 3 doublings: an assumed delay of 48 ms and gains of 1/8 (K_v = 7.5 1/s, k = 5 1/s), stable
+# with 100 ms of delay; their stiffness near the target, K_v k / c1 = 9 V/mm, still overcomes
+# the 0.55 V of Coulomb friction 0.06 mm from the target, inside the 0.1 mm tolerance.
+MAX_DELAY_DOUBLINGS = 3
 
 
 @dataclass(frozen=True)
@@ -193,6 +207,7 @@ class PositioningOutput:
     voltage_v: float
     at_target: bool
     braking: bool
+    overshot: bool = False      # this step found the opening past the target (it moves)
 
 
 class TimeOptimalPositioner:
@@ -205,6 +220,9 @@ class TimeOptimalPositioner:
     at +U while w < w_ref - i.e. while d > D(w), the switching test - and follows the curve
     with about -alpha U after the switch (a_ff is the curve's own deceleration). Inside the
     tolerance at rest it returns 0 V: the self-locking screw holds the opening.
+
+    ``delay_doublings`` (n) is the loop-delay schedule of the module docstring: the curve
+    assumes ``latency_s * 2^n`` and k, K_v are scaled by ``2^-n``. It outlives moves.
     """
 
     def __init__(self, model: PlantModel, config: PositioningConfig | None = None) -> None:
@@ -212,47 +230,86 @@ class TimeOptimalPositioner:
         self.config = config or PositioningConfig()
         self.target_m: float | None = None
         self.at_target = False
+        self.delay_doublings = 0
         self._rest_s = 0.0
+        self._error_sign = 0.0      # side of the target the opening was last seen on
+        self._overshot = False      # this move has overshot
 
     def set_target(self, opening_m: float) -> None:
         if self.target_m is None or opening_m != self.target_m:
-            self.at_target = False
-            self._rest_s = 0.0
+            self._start_move()
         self.target_m = opening_m
 
     def clear(self) -> None:
         self.target_m = None
+        self._start_move()
+
+    def _start_move(self) -> None:
         self.at_target = False
         self._rest_s = 0.0
+        self._error_sign = 0.0
+        self._overshot = False
+
+    @property
+    def latency_s(self) -> float:
+        """The loop delay the switching curve assumes now, s."""
+        return self.config.latency_s * 2.0 ** self.delay_doublings
+
+    @property
+    def gain_scale(self) -> float:
+        """The factor on the gains k and K_v now (2^-n)."""
+        return 0.5 ** self.delay_doublings
 
     def switching_distance_m(self, speed_m_per_s: float) -> float:
         """D(w): remaining distance at which braking must start from speed w."""
         cfg = self.config
         w = max(speed_m_per_s, 0.0)
         return (braking_distance_m(self.model, w, cfg.braking_fraction * self.model.max_voltage_v)
-                + w * cfg.latency_s)
+                + w * self.latency_s)
 
     def reference_speed_m_per_s(self, distance_m: float) -> tuple[float, float]:
         """(w_ref, dw_ref/dd) for a remaining distance d >= 0: min(D^-1(d), k d)."""
         cfg = self.config
         d = max(distance_m, 0.0)
-        tail = cfg.tail_gain_per_s * d
+        tail_gain_per_s = cfg.tail_gain_per_s * self.gain_scale
+        latency_s = self.latency_s
+        tail = tail_gain_per_s * d
         b_v = cfg.braking_fraction * self.model.max_voltage_v
         b = self.model.c1_m_per_v_s2 * b_v
         c2 = self.model.c2_per_s
         # D(w) - d is convex and increasing; Newton from the latency-free inverse (which lies
         # to the right of the root) converges monotonically.
         w = braking_speed_m_per_s(self.model, d, b_v)
-        slope = w / (c2 * w + b) + cfg.latency_s
+        slope = w / (c2 * w + b) + latency_s
         for _ in range(50):
             step = (self.switching_distance_m(w) - d) / slope
             w = max(w - step, 0.0)
-            slope = w / (c2 * w + b) + cfg.latency_s
+            slope = w / (c2 * w + b) + latency_s
             if abs(step) < 1e-12:
                 break
         if tail <= w:
-            return tail, cfg.tail_gain_per_s
+            return tail, tail_gain_per_s
         return w, 1.0 / slope
+
+    def _track_overshoot(self, error_m: float) -> bool:
+        """Note which side of the target the opening is on (beyond the tolerance); a change
+        of side is an overshoot: one more delay doubling. True on an overshoot."""
+        if abs(error_m) <= self.config.tolerance_m:
+            return False
+        side = math.copysign(1.0, error_m)
+        overshot = self._error_sign != 0.0 and side != self._error_sign
+        self._error_sign = side
+        if overshot:
+            self._overshot = True
+            self.delay_doublings = min(self.delay_doublings + 1, MAX_DELAY_DOUBLINGS)
+        return overshot
+
+    def _settled(self) -> None:
+        """The move is done: a clean one (no overshoot) takes one delay doubling back."""
+        if not self._overshot and self.delay_doublings > 0:
+            self.delay_doublings -= 1
+        self._error_sign = 0.0
+        self._overshot = False
 
     def command(self, opening_m: float, velocity_m_per_s: float,
                 dt_s: float = 0.0) -> PositioningOutput:
@@ -265,15 +322,19 @@ class TimeOptimalPositioner:
         error = self.target_m - opening_m
         if self.at_target and abs(error) > cfg.restart_error_m:
             self.at_target = False
+        overshot = False
         if not self.at_target:
+            overshot = self._track_overshoot(error)
             # A leaky count, so that one noisy rate estimate does not restart the wait.
             if abs(error) <= cfg.tolerance_m and abs(velocity_m_per_s) <= cfg.rest_speed_m_per_s:
                 self._rest_s += dt_s
                 self.at_target = self._rest_s >= cfg.rest_confirm_s - 1e-9
+                if self.at_target:
+                    self._settled()
             else:
                 self._rest_s = max(self._rest_s - dt_s, 0.0)
         if self.at_target:
-            return PositioningOutput(0.0, True, False)
+            return PositioningOutput(0.0, True, False, overshot)
         direction = 1.0 if error >= 0.0 else -1.0
         d = abs(error)
         w = direction * velocity_m_per_s
@@ -281,7 +342,8 @@ class TimeOptimalPositioner:
         # Feed-forward: the curve's deceleration dw_ref/dt = -slope * w while approaching.
         a_ff = -slope * w if w > 0.0 else 0.0
         c1, c2 = self.model.c1_m_per_v_s2, self.model.c2_per_s
-        u = (c2 * w + a_ff + cfg.velocity_gain_per_s * (w_ref - w)) / c1
+        velocity_gain_per_s = cfg.velocity_gain_per_s * self.gain_scale
+        u = (c2 * w + a_ff + velocity_gain_per_s * (w_ref - w)) / c1
         limit = self.model.max_voltage_v
         u = min(max(u, -limit), limit)
-        return PositioningOutput(direction * u, False, w_ref < w or u < 0.0)
+        return PositioningOutput(direction * u, False, w_ref < w or u < 0.0, overshot)

@@ -155,6 +155,37 @@ def test_force_limited_goal_meets_a_stiff_object_gently(description, goal_m, max
         max_force_n, abs=max(0.03 * max_force_n, 0.3))
 
 
+@pytest.mark.parametrize('delay_s', [0.05, 0.1])
+def test_moves_and_a_grasp_converge_through_a_slow_loop(description, delay_s):
+    """50-100 ms from a sample to the voltage it causes (DDS, the serial link, a loaded CPU;
+    the positioner is tuned for 6 ms): a short move settles at its target instead of
+    chattering at +/-24 V around it, a 12 N grasp holds inside its band after at most the
+    allowed re-grasps, and once the delay is gone clean moves give the delay schedule back
+    (time_optimal and force_control docstrings, loop delay)."""
+    loop = make_loop(description, 'centred', initial_opening_m=0.034)
+    loop.delay_samples = round(delay_s / loop.period_s)
+    positioner = loop.controller.supervisor.positioner
+    for target_m in (0.036, 0.040, 0.036):
+        result = move(loop, target_m, 10.0)
+        assert result['state'].at_target, result['state'].detail
+        assert result['error'] < TOLERANCE_M
+    assert positioner.delay_doublings > 0, 'no overshoot seen: the test proves nothing'
+    target_n = 12.0
+    loop.trace = type(loop.trace)()
+    assert loop.controller.set_force(target_n, expected_width_m=0.03).success
+    loop.run(30.0, until=lambda r: r.state.mode == Mode.HOLDING, settle_s=0.5)
+    assert loop.last.state.mode == Mode.HOLDING, loop.last.state.detail
+    regulator = loop.controller.supervisor.regulator
+    assert regulator.regrasps <= regulator.config.max_regrasps
+    assert loop.sim.truth.holding_force_n == pytest.approx(target_n, abs=0.03 * target_n)
+    assert np.asarray(loop.trace.force_n).mean(axis=1).max() <= 1.2 * target_n
+    assert loop.controller.stop().success
+    loop.delay_samples = 0
+    for target_m in (0.040, 0.036, 0.040, 0.036):
+        assert move(loop, target_m, 10.0)['state'].at_target
+    assert positioner.delay_doublings == 0
+
+
 def test_grasp_without_expected_width_uses_the_search_speed(description):
     loop = make_loop(description, 'centred', initial_opening_m=0.0306, stiffness=1e5)
     assert loop.controller.set_force(25.0).success

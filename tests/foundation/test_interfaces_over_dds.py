@@ -68,10 +68,10 @@ def test_action_goal_feedback_and_result(ros, peer):
     client = ros.action_client(GripperCommand, '/echo/gripper_command')
     feedback = []
     goal = GripperCommand.Goal(opening=0.03, max_force=12.0)
-    handle = ros.wait_future(client.send_goal_async(goal, feedback_callback=feedback.append),
-                             10.0, 'goal acceptance')
+    handle = ros.send_goal(client, goal, what='goal acceptance',
+                           feedback_callback=feedback.append)
     assert handle.accepted
-    result = ros.wait_future(handle.get_result_async(), 10.0, 'the result').result
+    result = ros.goal_result(handle).result
     assert result.reached_goal and result.opening == pytest.approx(0.03)
     assert result.force == pytest.approx(12.0)
     assert feedback and feedback[-1].feedback.mode == 7
@@ -81,11 +81,11 @@ def test_action_cancel(ros, peer):
     client = ros.action_client(GripperCommand, '/echo/gripper_command')
     feedback = []
     goal = GripperCommand.Goal(opening=0.05, max_force=-1.0)  # slow goal on the peer
-    handle = ros.wait_future(client.send_goal_async(goal, feedback_callback=feedback.append),
-                             10.0, 'goal acceptance')
+    handle = ros.send_goal(client, goal, what='goal acceptance',
+                           feedback_callback=feedback.append)
     wait_until(lambda: feedback, 10.0, 'first feedback')
-    cancel = ros.wait_future(handle.cancel_goal_async(), 10.0, 'the cancel reply')
+    cancel = ros.cancel_goal(handle)
     assert len(cancel.goals_canceling) == 1
     from action_msgs.msg import GoalStatus
-    outcome = ros.wait_future(handle.get_result_async(), 10.0, 'the canceled result')
+    outcome = ros.goal_result(handle, what='the canceled result')
     assert outcome.status == GoalStatus.STATUS_CANCELED

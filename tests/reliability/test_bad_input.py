@@ -184,15 +184,15 @@ def test_stop_and_tare_in_any_order(suite, calls):
 @given(opening=ANY_FLOAT, max_force=ANY_FLOAT)
 def test_action_goals_with_bad_numbers_are_rejected(suite, opening, max_force):
     before = suite.still()
-    handle = suite.ros.wait_future(suite.action.send_goal_async(
-        GripperCommand.Goal(opening=opening, max_force=max_force)), 10.0, 'the goal response')
+    handle = suite.ros.send_goal(suite.action,
+                                 GripperCommand.Goal(opening=opening, max_force=max_force))
     bad = not _in_stroke(opening) or \
         not (math.isfinite(max_force) and (max_force == 0.0 or 0.0 < max_force <= MAX_FORCE_N))
     if bad:
         assert not handle.accepted, f'goal ({opening!r}, {max_force!r}) accepted'
         suite.assert_no_motion(before, f'goal ({opening!r}, {max_force!r})')
     elif handle.accepted:
-        suite.ros.wait_future(handle.cancel_goal_async(), 10.0, 'the cancel')
+        suite.ros.cancel_goal(handle)
         suite.halt()
     suite.alive()
 

@@ -5,9 +5,12 @@ Each cycle at the sample rate: the simulator's :class:`RawSample` goes through t
 4.45 (:func:`gripper_estimation.beam.finger_holding_forces_n`, no estimator); the controller's
 voltage is clamped at +/- max_voltage_v as the driver does and held for one period
 (zero-order hold). A saturated strain code is reported as a sensor fault, as the driver would.
+``delay_samples`` hands the controller each sample that many periods late (stamps and all):
+the loop delay of DDS, a serial link and a loaded CPU.
 """
 from __future__ import annotations
 
+import collections
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -43,7 +46,8 @@ class ClosedLoop:
     """Simulator + calibration + controller at a fixed sample rate (default 500 Hz)."""
 
     def __init__(self, simulator, controller: GripperController | None = None, *,
-                 sample_rate_hz: float = 500.0, record: bool = True) -> None:
+                 sample_rate_hz: float = 500.0, record: bool = True,
+                 delay_samples: int = 0) -> None:
         self.sim = simulator
         description = simulator.description
         self.controller = controller or GripperController(description)
@@ -57,6 +61,8 @@ class ClosedLoop:
         self.trace = Trace()
         self.last: StepResult | None = None
         self.measurement: Measurement | None = None
+        self._in_flight: collections.deque[Measurement] = collections.deque()
+        self.delay_samples = delay_samples
 
     def set_sample_rate(self, sample_rate_hz: float) -> None:
         """Sample (and step the controller) at ``sample_rate_hz`` from now on: a long hold
@@ -79,7 +85,10 @@ class ClosedLoop:
     def step(self, measurement: Measurement | None = None) -> StepResult:
         """One cycle; ``measurement`` overrides the fresh sample (e.g. to test stale data)."""
         if measurement is None:
-            measurement = self.measure()
+            self._in_flight.append(self.measure())
+            while len(self._in_flight) > self.delay_samples + 1:
+                self._in_flight.popleft()
+            measurement = self._in_flight[0]
         self.measurement = measurement
         result = self.controller.step(measurement, self.period_s)
         voltage = min(max(result.voltage_v, -self.max_voltage_v), self.max_voltage_v)

@@ -325,3 +325,29 @@ class RosClient:
     def wait_future(self, future, timeout_s: float, what: str):
         wait_until(future.done, timeout_s, what, health=self.check)
         return future.result()
+
+    def on_spin_thread(self, function, *args, timeout_s: float = 10.0, **kwargs):
+        """Run ``function(*args, **kwargs)`` inside the spin thread and return what it returned.
+
+        rclpy's ActionClient is not thread-safe: send_goal_async registers its future with
+        the client only after sending the request (action/client.py), so a reply taken by the
+        spin thread in between completes the future before it is registered, and the
+        done-callback's ``remove_future`` raises ValueError in the test thread. Called from
+        the executor's own thread, request and reply cannot interleave."""
+        task = self.executor.create_task(function, *args, **kwargs)
+        return self.wait_future(task, timeout_s, f'{function.__qualname__} on the spin thread')
+
+    def send_goal(self, client: ActionClient, goal, timeout_s: float = 10.0,
+                  what: str = 'the goal response', feedback_callback=None):
+        """Send an action goal and return its handle once the server answered."""
+        future = self.on_spin_thread(client.send_goal_async, goal,
+                                     feedback_callback=feedback_callback)
+        return self.wait_future(future, timeout_s, what)
+
+    def goal_result(self, handle, timeout_s: float = 10.0, what: str = 'the result'):
+        """The result response (``.status``, ``.result``) of an accepted goal."""
+        return self.wait_future(self.on_spin_thread(handle.get_result_async), timeout_s, what)
+
+    def cancel_goal(self, handle, timeout_s: float = 10.0, what: str = 'the cancel reply'):
+        """Request a goal's cancellation and return the server's CancelGoal response."""
+        return self.wait_future(self.on_spin_thread(handle.cancel_goal_async), timeout_s, what)

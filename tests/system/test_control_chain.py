@@ -140,22 +140,20 @@ def test_grasp_settles_in_its_band(grasp_chain, level, force):
 
 def test_action_goal_preemption_and_cancel(ros, open_chain):
     client = ros.action_client(GripperCommand, '/gripper_command')
-    first = ros.wait_future(client.send_goal_async(GripperCommand.Goal(opening=0.015)), 10.0,
-                            'first goal accepted')
+    first = ros.send_goal(client, GripperCommand.Goal(opening=0.015), what='first goal accepted')
     assert first.accepted
     time.sleep(0.5)
     feedback = []
-    second = ros.wait_future(client.send_goal_async(GripperCommand.Goal(opening=0.06),
-                                                    feedback_callback=feedback.append),
-                             10.0, 'second goal accepted')
+    second = ros.send_goal(client, GripperCommand.Goal(opening=0.06),
+                           what='second goal accepted', feedback_callback=feedback.append)
     assert second.accepted
     from action_msgs.msg import GoalStatus
-    first_result = ros.wait_future(first.get_result_async(), 10.0, 'the preempted result')
+    first_result = ros.goal_result(first, what='the preempted result')
     assert first_result.status == GoalStatus.STATUS_ABORTED
     wait_until(lambda: feedback, 5.0, 'feedback of the second goal')
-    cancel = ros.wait_future(second.cancel_goal_async(), 10.0, 'cancel accepted')
+    cancel = ros.cancel_goal(second, what='cancel accepted')
     assert len(cancel.goals_canceling) == 1
-    result = ros.wait_future(second.get_result_async(), 10.0, 'the canceled result')
+    result = ros.goal_result(second, what='the canceled result')
     assert result.status == GoalStatus.STATUS_CANCELED
     time.sleep(0.5)
     held = open_chain.truth.latest().opening
@@ -165,8 +163,7 @@ def test_action_goal_preemption_and_cancel(ros, open_chain):
 
 def test_action_goal_reaches_an_opening(ros, open_chain):
     client = ros.action_client(GripperCommand, '/gripper_command')
-    handle = ros.wait_future(client.send_goal_async(GripperCommand.Goal(opening=0.045)), 10.0,
-                             'goal accepted')
-    result = ros.wait_future(handle.get_result_async(), 20.0, 'the result').result
+    handle = ros.send_goal(client, GripperCommand.Goal(opening=0.045), what='goal accepted')
+    result = ros.goal_result(handle, 20.0).result
     assert result.reached_goal and not result.stalled
     assert result.opening == pytest.approx(0.045, abs=5e-4)

@@ -42,11 +42,10 @@ class Rig:
 
     def send(self, client, goal, feedback: list | None = None):
         callback = feedback.append if feedback is not None else None
-        return self.ros.wait_future(client.send_goal_async(goal, feedback_callback=callback),
-                                    TIMEOUT_S, 'the goal response')
+        return self.ros.send_goal(client, goal, TIMEOUT_S, feedback_callback=callback)
 
     def result(self, handle, what: str = 'the result'):
-        return self.ros.wait_future(handle.get_result_async(), 60.0, what)
+        return self.ros.goal_result(handle, 60.0, what)
 
     def rejection_reason(self, action: str, code: Refusal) -> str:
         """The controller's log line that says why it rejected a goal on ``action``."""
@@ -152,7 +151,7 @@ def test_gripper_cmd_cancel_stops_and_holds(open_rig):
     assert handle.accepted
     wait_until(lambda: feedback and feedback[-1].feedback.position < 0.045, TIMEOUT_S,
                'the move under way')
-    cancel = open_rig.ros.wait_future(handle.cancel_goal_async(), TIMEOUT_S, 'cancel accepted')
+    cancel = open_rig.ros.cancel_goal(handle, TIMEOUT_S, 'cancel accepted')
     assert len(cancel.goals_canceling) == 1
     response = open_rig.result(handle, 'the canceled result')
     assert response.status == GoalStatus.STATUS_CANCELED
