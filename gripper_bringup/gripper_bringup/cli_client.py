@@ -11,6 +11,7 @@ from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from rclpy.signals import SignalHandlerOptions
 from std_srvs.srv import Trigger
 
+from gripper_bringup.force_reading import holding_force_line
 from gripper_common.services import ServiceUnavailable, call_service
 from gripper_common.stamps import header_stamp_s
 from gripper_control.modes import Mode
@@ -92,15 +93,31 @@ class SuiteClient:
             if not received and time.monotonic() > deadline:
                 raise SuiteNotRunning(f'nothing on {self.name(topic)} after {self.timeout_s:g} s')
 
-    def latest(self, message_type, relative: str, qos, timeout_s: float):
-        box = []
+    def collect(self, message_type, relative: str, qos, timeout_s: float,
+                enough=bool) -> list:
+        """Messages on ``relative`` until ``enough(messages)`` or ``timeout_s``."""
+        box: list = []
         subscription = self.node.create_subscription(message_type, self.name(relative),
                                                      box.append, qos)
         deadline = time.monotonic() + timeout_s
-        while not box and time.monotonic() < deadline:
+        while not enough(box) and time.monotonic() < deadline:
             rclpy.spin_once(self.node, timeout_sec=0.05)
         self.node.destroy_subscription(subscription)
+        return box
+
+    def latest(self, message_type, relative: str, qos, timeout_s: float):
+        box = self.collect(message_type, relative, qos, timeout_s)
         return box[-1] if box else None
+
+    def node_statuses(self, timeout_s: float = 2.5) -> dict:
+        """The latest /diagnostics status of each of this namespace's nodes, by name (each
+        node publishes its own array once per second)."""
+        def ours(arrays: list) -> dict:
+            return {status.name: status for array in arrays for status in array.status
+                    if status.name.startswith(self.namespace)}
+        arrays = self.collect(DiagnosticArray, '/diagnostics', QoSProfile(depth=10), timeout_s,
+                              enough=lambda box: len(ours(box)) >= len(NODES))
+        return ours(arrays)
 
     def status_text(self) -> str:
         deadline = time.monotonic() + self.timeout_s
@@ -120,20 +137,25 @@ class SuiteClient:
             lines.append(f'opening: {state.opening * 1000:.2f} mm'
                          + (f' (target {state.target_opening * 1000:.2f} mm)'
                             if math.isfinite(state.target_opening) else ''))
-            lines.append(f'holding force: {state.holding_force:.2f} N'
-                         + (f' (target {state.target_force:.2f} N)'
-                            if math.isfinite(state.target_force) else ''))
+        statuses = self.node_statuses()
+        # About a second of estimates: a free finger's zero is judged on their mean.
+        contacts = self.collect(ContactEstimate, 'contact', qos_profile_sensor_data, 1.0,
+                                enough=lambda box: False)
+        estimator = next((status for name, status in statuses.items()
+                          if name.endswith('contact_estimator: estimator')), None)
+        tare_state = None if estimator is None else next(
+            (pair.value for pair in estimator.values if pair.key == 'tare_state'), None)
+        lines.append(holding_force_line(contacts, state, tare_state))
+        if state is not None:
             lines.append(f'armature voltage: {state.armature_voltage:.2f} V')
         sensors = self.latest(SensorReadings, 'sensors', qos_profile_sensor_data, 1.0)
         if sensors is not None:
             lines.append('driver: ' + (f'FAULT: {sensors.fault_reason}' if sensors.fault
                                        else 'ok'))
-        diagnostics = self.latest(DiagnosticArray, '/diagnostics', QoSProfile(depth=10), 1.5)
-        if diagnostics is not None:
-            for status in diagnostics.status:
-                level = status.level[0] if isinstance(status.level, bytes) else status.level
-                if level >= 2 and status.name.startswith(self.namespace):
-                    lines.append(f'diagnostics ERROR {status.name}: {status.message}')
+        for name, status in sorted(statuses.items()):
+            level = status.level[0] if isinstance(status.level, bytes) else status.level
+            if level >= 2:
+                lines.append(f'diagnostics ERROR {name}: {status.message}')
         return '\n'.join(lines)
 
 

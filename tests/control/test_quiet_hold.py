@@ -71,8 +71,9 @@ def test_a_ten_minute_hold_is_left_alone(description, seed):
 
 
 def test_free_fingers_read_no_holding_force(description):
-    """`gripper status`'s holding force is the state's (gripper_bringup/cli_client.py): with
-    the fingers open and free, after the start-up zero, it reads ~0 N at every step."""
+    """The controller's holding force (GripperState, shown by `gripper status` beside the
+    estimator's, gripper_bringup/force_reading.py): with the fingers open and free, after the
+    start-up zero, it reads ~0 N at every step."""
     loop = _loop(description, seed=3)
     controller = loop.controller
     loop.run(1.5)

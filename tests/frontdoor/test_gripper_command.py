@@ -88,6 +88,13 @@ def test_tare_and_tare_free(ros, suite):
     result = gripper('tare-free')
     assert result.returncode == 0, result.stderr
     assert f'{TareEvidence.FREE_BY_USER}: ' in result.stdout, result.stdout
+    # Tared and free, `status` shows the estimator's reading of each finger and that it lies
+    # within the estimator's own 2 sigma of zero (gripper_bringup.force_reading).
+    status = gripper('status')
+    assert status.returncode == 0, status.stderr
+    line = next(text for text in status.stdout.splitlines() if text.startswith('holding force'))
+    assert line.startswith('holding force: none, fingers free (f1 '), line
+    assert 'zero within 2 sigma; tared at t=' in line, line
 
 
 def test_echo_prints_messages(suite):

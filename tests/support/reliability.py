@@ -140,7 +140,7 @@ class Gripper:
             self.wait_mode(GripperState.IDLE, timeout_s=5.0, after=after)
         return reply
 
-    def grasp(self, device: VirtualDevice, level: int = SetForce.Request.MEDIUM,
+    def grasp(self, device: VirtualDevice | None, level: int = SetForce.Request.MEDIUM,
               timeout_s: float = 30.0):
         """set_force(level, expected_width 3 cm) and wait for HOLDING; return the state. A
         grasp that a fault ended on the way (on a loaded machine the sensor stream can stall

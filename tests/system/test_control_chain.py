@@ -17,6 +17,7 @@ from gripper_msgs.action import GripperCommand
 from gripper_msgs.msg import GripperState, SimGroundTruth
 from gripper_msgs.srv import SetForce, SetOpening
 from support.processes import wait_until
+from support.reliability import Gripper
 from support.suite import start_suite
 
 pytestmark = pytest.mark.system
@@ -123,9 +124,8 @@ def test_unexpected_obstacle_stops_the_move(ros, launch):
 def test_grasp_settles_in_its_band(grasp_chain, level, force):
     chain = grasp_chain
     joints = chain.ros.subscribe(JointState, '/joint_states')
-    reply = chain.set_force(level=level, width=0.03)
-    assert reply.success, reply.message
-    chain.state.wait_for(lambda m: m.mode == GripperState.HOLDING, 30.0, 'HOLDING')
+    # A grasp that a stale-data FAULT ended (a starved core) is asked again (Gripper.grasp).
+    Gripper(chain.ros).grasp(None, level=level, timeout_s=45.0)
     time.sleep(1.0)
     forces = [0.5 * (m.fingers[0].force.z + m.fingers[1].force.z)
               for m in chain.truth.snapshot()[-50:]]
