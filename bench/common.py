@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 import os
 import pathlib
-import signal
 import sys
 import threading
 import time
@@ -19,6 +18,7 @@ if str(REPO / 'tests') not in sys.path:
     sys.path.insert(0, str(REPO / 'tests'))
 
 from gripper_common.stamps import stamp_s  # noqa: E402
+from gripper_common.stop_signals import terminate_as_interrupt  # noqa: E402
 from gripper_common.transport import use_suite_transport  # noqa: E402
 from support.processes import ManagedProcess  # noqa: E402
 
@@ -47,7 +47,7 @@ def setup_environment(domain_id: int) -> None:
     interrupts a benchmark as Ctrl-C does (KeyboardInterrupt): its finally blocks stop the
     processes it started (in sessions of their own, so a signal to it does not reach them)
     and close its ROS client, instead of dying and leaving the suite running."""
-    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    terminate_as_interrupt()
     os.environ['ROS_DOMAIN_ID'] = str(domain_id)
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ['PYTHONUNBUFFERED'] = '1'

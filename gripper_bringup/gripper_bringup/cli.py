@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import argparse
 import math
-import signal
 import sys
 
+from gripper_common.stop_signals import terminate_as_interrupt
 from gripper_common.transport import use_suite_transport
 
 EXIT_REFUSED, EXIT_USAGE, EXIT_NO_SUITE = 1, 2, 3
@@ -96,7 +96,7 @@ def main(argv: list[str] | None = None) -> None:
         parser.error('give a force in N or --level low|medium|high (one of them)')
     from gripper_bringup.cli_client import SuiteClient, SuiteNotRunning
     # SIGTERM stops a command as Ctrl-C does (exit 0); `record` handles both itself.
-    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    terminate_as_interrupt()
     try:
         with SuiteClient(args.namespace, args.timeout) as client:
             sys.exit(run_command(client, args))

@@ -32,6 +32,7 @@ from rclpy.signals import SignalHandlerOptions
 from gripper_bringup.cli_client import enum_name
 from gripper_bringup.process_group import ProcessGroup, SuiteOptions, suite_processes
 from gripper_common.services import ServiceUnavailable, call_service
+from gripper_common.stop_signals import terminate_as_interrupt
 from gripper_control.modes import Mode
 from gripper_control.time_optimal import minimum_time_s
 from gripper_description.description import GripperDescription
@@ -208,7 +209,7 @@ def run_demo(figure_path: pathlib.Path, log=print) -> int:
     # Ctrl-C and SIGTERM interrupt the session (KeyboardInterrupt, below), not rclpy's
     # context under a spin (gripper_common.stop_signals).
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    previous_sigterm = signal.signal(signal.SIGTERM, signal.default_int_handler)
+    previous_sigterm = terminate_as_interrupt()
     try:
         log(f'[demo] starting the suite in {NAMESPACE} (logs in {workdir})')
         processes.start_all()

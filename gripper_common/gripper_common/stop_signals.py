@@ -51,3 +51,10 @@ class StopSignals:
     @property
     def requested(self) -> bool:
         return self.event.is_set()
+
+
+def terminate_as_interrupt():
+    """SIGTERM raises KeyboardInterrupt from now on, as Ctrl-C does, for a program that has
+    one blocking job and cleans up in ``finally`` (a benchmark, the demo, a ``gripper``
+    command) rather than a spin loop to stop; returns the previous handler."""
+    return signal.signal(signal.SIGTERM, signal.default_int_handler)

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gripper_common.reasons import coded
+from gripper_control.low_pass import low_pass
 from gripper_control.modes import (
     ControllerConfig,
     Fault,
@@ -452,12 +453,13 @@ class GripperController:
             # The running mean until the average's time constant is covered: its first
             # sample's noise would otherwise linger for a time constant.
             self._reported_samples += 1
-            alpha = max(dt_s / (self.report_time_constant_s + dt_s), 1.0 / self._reported_samples)
-            self._reported_forces = self._reported_forces + alpha * (forces - self._reported_forces)
-        alpha = dt_s / (self.force_time_constant_s + dt_s) if dt_s > 0.0 else 0.0
-        self._filtered_forces = self._filtered_forces + alpha * (forces - self._filtered_forces)
-        alpha = dt_s / (self.contact_time_constant_s + dt_s) if dt_s > 0.0 else 0.0
-        self._fast_forces = self._fast_forces + alpha * (forces - self._fast_forces)
+            self._reported_forces = low_pass(self._reported_forces, forces, dt_s,
+                                             self.report_time_constant_s,
+                                             min_weight=1.0 / self._reported_samples)
+        self._filtered_forces = low_pass(self._filtered_forces, forces, dt_s,
+                                         self.force_time_constant_s)
+        self._fast_forces = low_pass(self._fast_forces, forces, dt_s,
+                                     self.contact_time_constant_s)
 
     def _output(self, desired_v: float, *, immediate: bool,
                 estimate: Estimate | None = None) -> StepResult:

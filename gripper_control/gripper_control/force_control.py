@@ -50,6 +50,7 @@ import enum
 from dataclasses import dataclass
 
 from gripper_control.config_fields import flag, param
+from gripper_control.low_pass import low_pass
 
 MAX_LEARNT_LEAD_S = 0.3       # the lead a delay can add to the stop test, s
 MIN_LEARNING_RISE_N_PER_S = 1.0   # a slower rise at the stop teaches nothing about the delay
@@ -195,9 +196,7 @@ class ForceRegulator:
         cfg = self.config
         self._time_s += dt_s
         self._phase_s += dt_s
-        keep = dt_s / (cfg.hold_average_s + dt_s) if dt_s > 0.0 else 0.0
-        self._average_n = force_n if self._average_n is None else \
-            self._average_n + keep * (force_n - self._average_n)
+        self._average_n = low_pass(self._average_n, force_n, dt_s, cfg.hold_average_s)
         if self.phase == Phase.CLOSING:
             return self._closing(force_n, dt_s)
         return self._judge(force_n)
@@ -220,9 +219,7 @@ class ForceRegulator:
         rising = self._rise_n_per_s(force_n)
         # The stop test reads the force averaged over stop_average_s (one filtered sample has
         # 0.1 N of noise, half the hold band at 5 N) and leads it by that lag too.
-        keep = dt_s / (cfg.stop_average_s + dt_s) if dt_s > 0.0 else 0.0
-        self._stop_force_n = force_n if self._stop_force_n is None else \
-            self._stop_force_n + keep * (force_n - self._stop_force_n)
+        self._stop_force_n = low_pass(self._stop_force_n, force_n, dt_s, cfg.stop_average_s)
         if self._closing_from_n is None:
             self._closing_from_n = force_n
         error = target - self._stop_force_n

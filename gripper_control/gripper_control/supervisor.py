@@ -254,8 +254,7 @@ class Supervisor:
                               f'{intent.force_n:.2f} N', keep_drive=False, settle_first=True,
                               engaged_closing=engaged)
             return
-        self.target_opening_m = None
-        self._travelling = False
+        self._end_travel()
         self._regrasp_clearing = False
         if intent.expected_width_m is not None and self._last is not None:
             stop_at = intent.expected_width_m + self.config.approach_gap_m
@@ -336,8 +335,14 @@ class Supervisor:
         out = self.positioner.command(e.opening_m, e.velocity_m_per_s, self._dt_s)
         if out.at_target:
             return self._arrived(e, target)
-        if out.overshot:     # past the target: the fingers move, whatever the window says
+        if out.overshot:
+            # Past the target: the fingers move, whatever the stall window says; and the
+            # positioner has slowed down for a slow loop, so the move gets the margin again
+            # at its new pace (time_optimal docstring, loop delay).
             self.stall.reset()
+            if self._deadline_s is not None:
+                self._deadline_s = max(self._deadline_s, e.time_s + (
+                    self.config.move_timeout_margin_s / self.positioner.gain_scale))
         if self.stall.update(e.time_s, abs(target - e.opening_m), e.driving):
             if abs(target - e.opening_m) <= self.config.positioning.restart_error_m:
                 # Friction holds the fingers this close to the target (where the positioner
@@ -397,9 +402,7 @@ class Supervisor:
             out = self.positioner.command(e.opening_m, e.velocity_m_per_s, self._dt_s)
             if not out.at_target:
                 return out.voltage_v
-            self._travelling = False
-            self.target_opening_m = None
-            self.positioner.clear()
+            self._end_travel()
             self.approach.start(e.opening_m)
             self.detail = self._approach_detail()
         cfg = self.config
@@ -477,6 +480,14 @@ class Supervisor:
                              engaged_closing=engaged_closing)
         self._enter(Mode.FORCE_CONTROL, detail)
 
+    def _end_travel(self) -> None:
+        """No positioning move under way: the approach's travel (or a goal's move) is over
+        and the stall window starts again for what comes next."""
+        self._travelling = False
+        self.target_opening_m = None
+        self.positioner.clear()
+        self.stall.reset()
+
     def _regrasp(self, e: Estimate, why: str) -> float:
         """Open until the fingers are free, then close onto the object again at contact speed
         (ForceRegulator's docstring says why)."""
@@ -485,10 +496,7 @@ class Supervisor:
         self._regrasp_clearing = True
         self._regrasp_since_s = e.time_s
         self._regrasp_from_m = e.opening_m
-        self._travelling = False
-        self.target_opening_m = None
-        self.positioner.clear()
-        self.stall.reset()
+        self._end_travel()
         self._enter(Mode.APPROACHING, f'{why}: opening until the fingers are free')
         return cfg.regrasp_voltage_v
 
@@ -510,13 +518,10 @@ class Supervisor:
         width (the goal's opening), ready to hold a contact at the goal's max_force."""
         intent = self.intent
         self._goal_approach_from_m = None
-        self.target_opening_m = None
         self.target_force_n = intent.max_force_n
         self._approach_width_m = intent.opening_m
-        self._travelling = False
+        self._end_travel()
         self._regrasp_clearing = False
-        self.positioner.clear()
-        self.stall.reset()
         self.approach.start(e.opening_m)
         self._deadline_s = e.time_s + self.config.grasp_timeout_s
         self._enter(Mode.APPROACHING, self._approach_detail())

@@ -26,9 +26,11 @@ ramp) and the speed loop's bandwidth K_v = 60 1/s needs the delay well under 1/K
 a serial link and a loaded CPU the delay from a sample to the voltage it causes can be ten times
 that (measured: 50 ms of sample delay made a 2.4 mm move chatter at +/-24 V around its target
 for 30 s). The delay is not measurable from one end of the loop, but its effect is: an overshoot
-past the target beyond the tolerance. Each overshoot doubles the delay the positioner assumes
-and halves its gains k and K_v (gain scheduling on the observed limit cycle, up to
-``MAX_DELAY_DOUBLINGS``); a move that ends without overshoot takes one doubling back.
+past the target beyond the tolerance, or a second change of side in one move (a limit cycle
+inside the tolerance; ``OVERSHOOT_FLOOR_M``). Each overshoot doubles the delay the positioner
+assumes and halves its gains k and K_v (gain scheduling on the observed limit cycle, up to
+``MAX_DELAY_DOUBLINGS``); a move that ends without overshoot takes one doubling back. The
+supervisor gives a move that slowed down its timeout margin again at the new pace.
 """
 from __future__ import annotations
 
@@ -45,6 +47,11 @@ from gripper_description.description import GripperDescription
 # with 100 ms of delay; their stiffness near the target, K_v k / c1 = 9 V/mm, still overcomes
 # the 0.55 V of Coulomb friction 0.06 mm from the target, inside the 0.1 mm tolerance.
 MAX_DELAY_DOUBLINGS = 3
+# A change of side counts from this far past the target: 3x the observer's ~0.01 mm position
+# noise. One such change within the tolerance is a well-tuned move's small overshoot (the
+# 50 um backlash); the second in a move is a limit cycle (20 ms of delay made the tail chatter
+# +/-0.08 mm around the target, never at rest, until the move timed out).
+OVERSHOOT_FLOOR_M = 0.03e-3
 
 
 @dataclass(frozen=True)
@@ -234,6 +241,7 @@ class TimeOptimalPositioner:
         self._rest_s = 0.0
         self._error_sign = 0.0      # side of the target the opening was last seen on
         self._overshot = False      # this move has overshot
+        self._side_changes = 0      # changes of side in this move
 
     def set_target(self, opening_m: float) -> None:
         if self.target_m is None or opening_m != self.target_m:
@@ -249,6 +257,7 @@ class TimeOptimalPositioner:
         self._rest_s = 0.0
         self._error_sign = 0.0
         self._overshot = False
+        self._side_changes = 0
 
     @property
     def latency_s(self) -> float:
@@ -292,13 +301,18 @@ class TimeOptimalPositioner:
         return w, 1.0 / slope
 
     def _track_overshoot(self, error_m: float) -> bool:
-        """Note which side of the target the opening is on (beyond the tolerance); a change
-        of side is an overshoot: one more delay doubling. True on an overshoot."""
-        if abs(error_m) <= self.config.tolerance_m:
+        """Note which side of the target the opening is on (beyond ``OVERSHOOT_FLOOR_M``); a
+        change of side beyond the tolerance, or the second in this move, is an overshoot: one
+        more delay doubling. True on an overshoot."""
+        if abs(error_m) <= OVERSHOOT_FLOOR_M:
             return False
         side = math.copysign(1.0, error_m)
-        overshot = self._error_sign != 0.0 and side != self._error_sign
+        changed = self._error_sign != 0.0 and side != self._error_sign
         self._error_sign = side
+        if not changed:
+            return False
+        self._side_changes += 1
+        overshot = abs(error_m) > self.config.tolerance_m or self._side_changes >= 2
         if overshot:
             self._overshot = True
             self.delay_doublings = min(self.delay_doublings + 1, MAX_DELAY_DOUBLINGS)
@@ -310,6 +324,7 @@ class TimeOptimalPositioner:
             self.delay_doublings -= 1
         self._error_sign = 0.0
         self._overshot = False
+        self._side_changes = 0
 
     def command(self, opening_m: float, velocity_m_per_s: float,
                 dt_s: float = 0.0) -> PositioningOutput:

@@ -155,9 +155,9 @@ def test_force_limited_goal_meets_a_stiff_object_gently(description, goal_m, max
         max_force_n, abs=max(0.03 * max_force_n, 0.3))
 
 
-@pytest.mark.parametrize('delay_s', [0.05, 0.1])
+@pytest.mark.parametrize('delay_s', [0.02, 0.05, 0.1])
 def test_moves_and_a_grasp_converge_through_a_slow_loop(description, delay_s):
-    """50-100 ms from a sample to the voltage it causes (DDS, the serial link, a loaded CPU;
+    """20-100 ms from a sample to the voltage it causes (DDS, the serial link, a loaded CPU;
     the positioner is tuned for 6 ms): a short move settles at its target instead of
     chattering at +/-24 V around it, a 12 N grasp holds inside its band after at most the
     allowed re-grasps, and once the delay is gone clean moves give the delay schedule back
@@ -165,11 +165,13 @@ def test_moves_and_a_grasp_converge_through_a_slow_loop(description, delay_s):
     loop = make_loop(description, 'centred', initial_opening_m=0.034)
     loop.delay_samples = round(delay_s / loop.period_s)
     positioner = loop.controller.supervisor.positioner
+    doublings = []
     for target_m in (0.036, 0.040, 0.036):
         result = move(loop, target_m, 10.0)
         assert result['state'].at_target, result['state'].detail
         assert result['error'] < TOLERANCE_M
-    assert positioner.delay_doublings > 0, 'no overshoot seen: the test proves nothing'
+        doublings.append(positioner.delay_doublings)
+    assert max(doublings) > 0, 'no overshoot seen: the test proves nothing'
     target_n = 12.0
     loop.trace = type(loop.trace)()
     assert loop.controller.set_force(target_n, expected_width_m=0.03).success
