@@ -6,10 +6,14 @@ until SIGINT or SIGTERM (:class:`~gripper_common.stop_signals.StopSignals`: the 
 request, looked at between callbacks) and tears it down in order on a live context: the
 executor (its threads joined), then the node (the driver zeroes the motor and closes the port),
 then the context. A :class:`ParameterError` at start-up is logged with the parameter and the
-bound and ends the process with exit code 2; a stop by signal ends it with 0.
+bound and ends the process at once with exit code 2 (``os._exit``): the node's constructor
+raised, so nothing was opened or commanded, and the interpreter's teardown of its half-built
+DDS entities once kept a refused driver alive past 20 s on a loaded machine (a fresh-clone
+run; not reproduced in 55 tries). A stop by signal ends it with 0.
 """
 from __future__ import annotations
 
+import os
 import sys
 from collections.abc import Callable
 
@@ -45,7 +49,9 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None,
                 executor.spin_once(timeout_sec=SPIN_PERIOD_S)
         except ParameterError as error:
             sys.stderr.write(f'[FATAL] {error}\n')
-            return 2
+            sys.stderr.flush()
+            sys.stdout.flush()
+            os._exit(2)
         except ExternalShutdownException:
             pass    # rclpy.shutdown() from elsewhere in the process: a stop too
         finally:

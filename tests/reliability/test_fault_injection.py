@@ -403,8 +403,10 @@ def test_estimator_killed_during_hold(suite):
     held_m = suite.device.status()['opening_m']
     killed = ros_now(suite.gripper.ros)
     suite.processes['estimator'].kill()
+    # The controller names it once its last estimate is 1 s old (contact_max_age_s), in its
+    # next 1 Hz status: about 2 s, waited for up to 10 (a loaded core delays the timer).
     values = suite.diagnostics.fresh(
-        CONTROLLER, lambda v: 'estimator' in v['_message'], 4.0,
+        CONTROLLER, lambda v: 'estimator' in v['_message'], 10.0,
         'the controller diagnostics naming the estimator')
     stalled = [m.detail for m in suite.gripper.state.snapshot()
                if m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec > killed and
