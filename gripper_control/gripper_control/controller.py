@@ -39,6 +39,9 @@ from gripper_driver.calibration import CalibratedSample
 from gripper_estimation.beam import BeamSections, finger_holding_forces_n
 from gripper_estimation.tare import FreedomMonitor, FreeOpening, ZeroTracker
 
+# The IDLE detail while no sample has ever arrived (after the stale limit).
+NO_SAMPLE_YET = 'no sensor data yet: waiting at 0 V (is the driver running?)'
+
 
 @dataclass(frozen=True)
 class Measurement:
@@ -352,7 +355,12 @@ class GripperController:
             sup.stop(f'recovered from fault after {self.config.fault_recovery_s:g} s of '
                      'healthy data: idle')
         m = measurement
-        if m is None:   # no sample yet, not yet stale: wait with zero volts
+        if m is None:
+            # No sample ever: IDLE at 0 V, not FAULT (the node refuses intents until the first
+            # sample, Refusal.NO_SENSOR_DATA). A driver still activating is no fault; a FAULT
+            # here latched every start-up and restart for the stale limit plus the recovery.
+            if self.time_s > self.config.stale_timeout_s and sup.mode == Mode.IDLE:
+                sup.detail = NO_SAMPLE_YET
             return self._output(0.0, immediate=True)
         if fresh:
             applied = m.armature_voltage_v if m.armature_voltage_v is not None else self.voltage_v
@@ -397,9 +405,7 @@ class GripperController:
         """The FAULT detail for this sample, ``"<Fault code>: <text>"``, or None if healthy."""
         limit = self.config.stale_timeout_s
         if m is None:
-            if self.time_s <= limit:
-                return None
-            return coded(Fault.NO_SENSOR_DATA, f'no sensor data yet (limit {limit:g} s)')
+            return None     # waiting for the first sample (step: IDLE at 0 V)
         if age_s > limit:
             return coded(Fault.STALE_DATA,
                          f'no new sample for {age_s:.3f} s (limit {limit:g} s)')

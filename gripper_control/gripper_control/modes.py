@@ -170,7 +170,6 @@ class Refusal(enum.StrEnum):
 class Fault(enum.StrEnum):
     """Why the controller is in FAULT: the code its detail (GripperState.detail) starts with."""
 
-    NO_SENSOR_DATA = 'no_sensor_data'       # no sample ever, for longer than stale_timeout_s
     STALE_DATA = 'stale_data'               # no new sample for stale_timeout_s
     SENSOR_FAULT = 'sensor_fault'           # the sample is flagged faulty (driver, stamps)
     INVALID_MEASUREMENT = 'invalid_measurement'     # a NaN or infinite value in the sample

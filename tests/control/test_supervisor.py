@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import pytest
 
-from gripper_control.controller import GripperController, Measurement
+from gripper_control.controller import NO_SAMPLE_YET, GripperController, Measurement
 from gripper_control.modes import Fault, Mode, refusal_code
 from gripper_control.supervisor import (
     TRANSITION_TABLE,
@@ -153,14 +153,18 @@ def test_state_snapshot_has_nan_targets_when_idle(feed):
     assert state.target_force_n != state.target_force_n
 
 
-def test_no_sample_yet_gives_zero_then_faults(description):
+def test_no_sample_yet_waits_idle_at_zero_volts_then_runs_at_once(description):
+    """Before the first sample the controller waits IDLE at 0 V and says so; it is no FAULT
+    (a driver still activating at start-up), so the first samples need no fault recovery."""
     c = GripperController(description)
-    assert c.step(None, DT).voltage_v == 0.0
-    assert c.state.mode == Mode.IDLE
-    for _ in range(int(c.config.stale_timeout_s / DT) + 5):
+    for _ in range(int(3.0 * c.config.stale_timeout_s / DT)):
         result = c.step(None, DT)
-    assert result.state.mode == Mode.FAULT
-    assert refusal_code(result.state.detail) == Fault.NO_SENSOR_DATA
+        assert result.voltage_v == 0.0 and result.state.mode == Mode.IDLE
+    assert result.state.detail == NO_SAMPLE_YET
+    result = c.step(Measurement(stamp_s=1.0, opening_m=0.05, finger_forces_n=(0.0, 0.0),
+                                opening_rate_m_per_s=0.0), DT)
+    assert result.state.mode == Mode.IDLE
+    assert c.set_opening(0.04).success
 
 
 def test_transition_table_lists_every_mode_and_fault_leaves_only_for_idle():

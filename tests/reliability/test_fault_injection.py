@@ -71,9 +71,16 @@ def _start_move(rig: Rig, opening: float = FAR_M, moving_s: float = 0.5,
                        _stream_paused_since(rig, after) is not None, 5.0, 'the move under way')
             if _stream_paused_since(rig, after) is None:
                 time.sleep(max(0.0, moving_s - 0.2))
-                voltage_v = rig.device.status()['voltage_v']
+                # A pinned core can hold the controller's commands back past the driver's 0.2 s
+                # command timeout: the motor is zeroed (as it must be) until the next command.
+                # The move is still driven if the device gets a voltage again within 2 s.
+                try:
+                    wait_until(lambda after=after: rig.device.status()['voltage_v'] != 0.0 or
+                               _stream_paused_since(rig, after) is not None, 2.0,
+                               'the device driven')
+                except TimeoutError:
+                    raise AssertionError(f'the move stopped: {rig.gripper.describe()}') from None
                 if _stream_paused_since(rig, after) is None:
-                    assert voltage_v != 0.0, f'the move stopped: {rig.gripper.describe()}'
                     return rig.device.status()['opening_m']
             why = _stream_paused_since(rig, after)
         else:
