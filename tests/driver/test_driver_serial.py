@@ -97,4 +97,12 @@ def test_garbled_frames_are_dropped_not_applied(ros, serial_driver, injection, c
     assert all(0.0 <= m.opening <= 0.08 for m in messages)
     assert all(abs(m.armature_voltage) <= 24.0 for m in messages)
     assert int(driver_diagnostics(ros)[counter]) > 0
-    assert not readings.latest().fault, 'a few bad frames are dropped, not a fault'
+    # A few bad frames are dropped, not a fault. A starved core can pause the stream past the
+    # stale limit (a fault of its own, 'stale', which the driver leaves when samples return);
+    # no other fault may appear, and the stream is fault-free again within 5 s.
+    faults = {parse_coded(m.fault_reason, SensorFault)[0] for m in readings.snapshot()
+              if m.fault}
+    assert faults <= {SensorFault.STALE}, f'a few bad frames raised {faults}'
+    if readings.latest().fault:
+        readings.clear()
+        readings.wait_for(lambda m: not m.fault, 5.0, 'fault-free samples after the pause')

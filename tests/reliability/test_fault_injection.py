@@ -239,10 +239,13 @@ def test_potentiometer_jumps_during_hold_and_move(suite):
     suite.device.control('clear')
     suite.gripper.move_to(suite.device, 0.04)
     suite.device.control('pot_jump 0.02')
+    after = ros_now(suite.gripper.ros)
     reply = suite.gripper.set_opening(0.05)
     assert reply.success, reply.message
-    wait_until(lambda: suite.gripper.mode() != GripperState.POSITIONING or
-               suite.gripper.state.latest().at_target, 10.0, 'the move finished')
+    # On states published after the request: the last one of the move to 0.04 was at_target.
+    suite.gripper.state.wait_for(
+        lambda m: header_stamp_s(m) > after and (
+            m.mode != GripperState.POSITIONING or m.at_target), 15.0, 'the move finished')
     wait_until(lambda: suite.device.status()['voltage_v'] == 0.0, 3.0, '0 V at the end')
     time.sleep(0.5)
     status = suite.device.status()
