@@ -16,13 +16,17 @@ import math
 SIGMAS = 2.0     # the width of the interval a free finger must read zero in
 
 
+def _target_text(state, before: str, after: str = '') -> str:
+    """``before`` + "target X N" + ``after`` for a state with a force target, else empty."""
+    return (f'{before}target {state.target_force:.2f} N{after}'
+            if math.isfinite(state.target_force) else '')
+
+
 def _controller_part(state) -> str:
     """The controller's reading, to compare (empty without a state)."""
     if state is None:
         return ''
-    target = (f', target {state.target_force:.2f} N' if math.isfinite(state.target_force)
-              else '')
-    return f'; controller reads {state.holding_force:.2f} N{target}'
+    return f'; controller reads {state.holding_force:.2f} N{_target_text(state, ", ")}'
 
 
 def holding_force_line(contacts: list, state, tare_state: str | None) -> str:
@@ -34,10 +38,8 @@ def holding_force_line(contacts: list, state, tare_state: str | None) -> str:
     if contact is None:
         if state is None:
             return 'holding force: unknown (no estimate on contact, no controller state)'
-        target = (f' (target {state.target_force:.2f} N)'
-                  if math.isfinite(state.target_force) else '')
-        return (f'holding force: {state.holding_force:.2f} N{target} (the controller\'s; no '
-                'estimate on contact)')
+        return (f'holding force: {state.holding_force:.2f} N{_target_text(state, " (", ")")} '
+                "(the controller's; no estimate on contact)")
     if not contact.valid:
         return (f'holding force: no valid estimate ({contact.invalid_reason})'
                 f'{controller}')

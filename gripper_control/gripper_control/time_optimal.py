@@ -255,6 +255,10 @@ class TimeOptimalPositioner:
     def _start_move(self) -> None:
         self.at_target = False
         self._rest_s = 0.0
+        self._forget_sides()
+
+    def _forget_sides(self) -> None:
+        """A move's overshoot record starts empty (a new move, or a move that settled)."""
         self._error_sign = 0.0
         self._overshot = False
         self._side_changes = 0
@@ -322,9 +326,7 @@ class TimeOptimalPositioner:
         """The move is done: a clean one (no overshoot) takes one delay doubling back."""
         if not self._overshot and self.delay_doublings > 0:
             self.delay_doublings -= 1
-        self._error_sign = 0.0
-        self._overshot = False
-        self._side_changes = 0
+        self._forget_sides()
 
     def command(self, opening_m: float, velocity_m_per_s: float,
                 dt_s: float = 0.0) -> PositioningOutput:
