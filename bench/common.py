@@ -19,7 +19,7 @@ if str(REPO / 'tests') not in sys.path:
 
 from gripper_common.stamps import stamp_s  # noqa: E402
 from gripper_common.stop_signals import terminate_as_interrupt  # noqa: E402
-from gripper_common.transport import use_suite_transport  # noqa: E402
+from gripper_common.transport import use_loopback_udp  # noqa: E402
 from support.processes import ManagedProcess  # noqa: E402
 
 CLOCK_TICKS = os.sysconf('SC_CLK_TCK')
@@ -49,10 +49,9 @@ def setup_environment(domain_id: int) -> None:
     and close its ROS client, instead of dying and leaving the suite running."""
     terminate_as_interrupt()
     os.environ['ROS_DOMAIN_ID'] = str(domain_id)
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ['PYTHONUNBUFFERED'] = '1'
     os.environ.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
-    use_suite_transport()
+    use_loopback_udp()
     prefix = str(pathlib.Path(sys.executable).parents[1])
     paths = [p for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
     if prefix not in paths:

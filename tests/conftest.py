@@ -1,6 +1,6 @@
 """Session-wide test setup: an isolated DDS domain, a ROS client per module, process fixtures.
 
-Every test session claims its own ROS_DOMAIN_ID and keeps discovery on localhost. Processes
+Every test session claims its own ROS_DOMAIN_ID and keeps DDS on loopback UDP. Processes
 started through the ``launch`` fixture are stopped after the test (SIGINT, then SIGKILL) and
 their logs are attached to the report of a failing test.
 """
@@ -21,7 +21,7 @@ def pytest_configure(config: pytest.Config) -> None:
 
 
 def pytest_report_header(config: pytest.Config) -> str:
-    return f'ROS_DOMAIN_ID={DOMAIN_ID}, discovery LOCALHOST'
+    return f'ROS_DOMAIN_ID={DOMAIN_ID}, UDPv4 on loopback only (gripper_common/transport.py)'
 
 
 def pytest_sessionfinish(session: pytest.Session) -> None:

@@ -6,10 +6,16 @@ until SIGINT or SIGTERM (:class:`~gripper_common.stop_signals.StopSignals`: the 
 request, looked at between callbacks) and tears it down in order on a live context: the
 executor (its threads joined), then the node (the driver zeroes the motor and closes the port),
 then the context. A :class:`ParameterError` at start-up is logged with the parameter and the
-bound and ends the process at once with exit code 2 (``os._exit``): the node's constructor
-raised, so nothing was opened or commanded, and the interpreter's teardown of its half-built
-DDS entities once kept a refused driver alive past 20 s on a loaded machine (a fresh-clone
-run; not reproduced in 55 tries). A stop by signal ends it with 0.
+bound; the half-built node is destroyed, which takes the process's DDS participant off the
+graph, and the process ends at once with exit code 2 (``os._exit``): the constructor raised, so
+nothing was opened or commanded, and the interpreter's teardown of its half-built DDS
+entities once kept a refused driver alive past 20 s on a loaded machine (a fresh-clone run;
+not reproduced in 55 tries). A participant that vanishes unannounced stays on the others'
+graph until its DDS lease ends, 20 s later, and a service it half-announced keeps a client of
+the next node of that name waiting (rmw_fastrtps counts request readers and reply writers).
+Measured with a listening process: refused drivers that stayed on its graph for 20 s, 3 of
+10 with a bare exit, 1 of 16 with the node destroyed first (one born a few tenths of a second
+before may not know its peers yet). A stop by signal ends it with 0.
 """
 from __future__ import annotations
 
@@ -32,6 +38,18 @@ from gripper_common.stop_signals import SPIN_PERIOD_S, StopSignals
 from gripper_common.transport import use_suite_transport
 
 
+def _node_raising(error: BaseException) -> Node | None:
+    """The node whose constructor raised ``error`` (the ``self`` of a frame it passed
+    through), or None: the factory raised, so nothing else holds it."""
+    frame = error.__traceback__
+    while frame is not None:
+        candidate = frame.tb_frame.f_locals.get('self')
+        if isinstance(candidate, Node):
+            return candidate
+        frame = frame.tb_next
+    return None
+
+
 def run_node(factory: Callable[[], Node], args: list[str] | None = None,
              threads: int = 1) -> int:
     """Run one node in this process; return the process exit code."""
@@ -51,6 +69,11 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None,
             sys.stderr.write(f'[FATAL] {error}\n')
             sys.stderr.flush()
             sys.stdout.flush()
+            half_built = _node_raising(error)
+            if half_built is not None:
+                # rclpy's own teardown (the subclass's needs what its constructor never set);
+                # the last node of the context: the participant leaves the graph
+                Node.destroy_node(half_built)
             os._exit(2)
         except ExternalShutdownException:
             pass    # rclpy.shutdown() from elsewhere in the process: a stop too

@@ -10,7 +10,7 @@ import pytest
 
 from gripper_msgs.msg import SimGroundTruth
 from support.processes import wait_until
-from support.suite import Commander, driver_diagnostics, sensors, start_driver
+from support.suite import Commander, driver_diagnostics, sensors, start_driver, start_refused
 
 pytestmark = pytest.mark.system
 COMMANDER = str(pathlib.Path(__file__).resolve().parents[1] / 'support' / 'voltage_commander.py')
@@ -76,7 +76,12 @@ def test_slew_rate_limits_the_applied_voltage(ros, launch):
     start_driver(ros, launch, 'backend:=sim', 'sim.scenario:=none', 'slew_rate_v_per_s:=100.0')
     readings = sensors(ros)
     readings.wait_for(timeout_s=10.0)
-    Commander(ros).hold(-20.0, 0.5)
+    # until the slew has carried the voltage past -15 V (0.15 s of commands without a gap
+    # longer than the command timeout, which zeroes at once), then 0.1 s more at -20 V
+    commander = Commander(ros)
+    commander.hold_until(-20.0, lambda: readings.latest().armature_voltage < -15.0, 10.0,
+                         'the applied voltage slewed past -15 V')
+    commander.hold(-20.0, 0.1)
     messages = readings.snapshot()
     voltages = [m.armature_voltage for m in messages]
     stamps = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in messages]
@@ -89,7 +94,6 @@ def test_slew_rate_limits_the_applied_voltage(ros, launch):
         # change from sample k is bounded by the slew over the two periods around k
         assert abs(voltages[k + 1] - voltages[k]) <= 100.0 * (stamps[k + 1] - stamps[k - 1]) \
             + 1e-9
-    assert min(voltages) < -10.0
 
 
 def test_watchdog_when_the_commanding_process_is_killed(ros, driver, launch):
@@ -117,8 +121,8 @@ def test_does_not_drive_into_the_open_end_stop(ros, driver):
                                          ('strain_gains:=[1.0,1.0]', 'strain_gains'),
                                          ('command_timeout_s:=0.0', 'command_timeout_s')])
 def test_bad_parameters_refused_at_start_up(launch, param, named):
-    process = launch('driver', '--ros-args', '-p', param)
-    assert process.wait(20.0) == 2
+    process = start_refused(launch, 'driver', param)
+    assert process.process.returncode == 2
     assert named in process.log()
 
 

@@ -5,6 +5,8 @@ import signal
 
 import pytest
 
+from support.suite import start_refused
+
 pytestmark = pytest.mark.system
 
 NODES = [('driver', '/gripper_driver'), ('controller', '/gripper_controller'),
@@ -29,8 +31,8 @@ def test_node_declares_description_and_exits_cleanly(ros, launch, executable, no
 
 @pytest.mark.parametrize('executable', ['driver', 'controller', 'estimator'])
 def test_bad_parameter_is_refused_at_start_up_naming_the_bound(launch, executable):
-    process = launch(executable, '--ros-args', '-p', 'motor.max_voltage_v:=30.0')
-    assert process.wait(20.0) == 2
+    process = start_refused(launch, executable, 'motor.max_voltage_v:=30.0')
+    assert process.process.returncode == 2
     log = process.log()
     assert 'motor.max_voltage_v' in log and '24.0' in log
 

@@ -239,13 +239,16 @@ def test_potentiometer_jumps_during_hold_and_move(suite):
     suite.device.control('clear')
     suite.gripper.move_to(suite.device, 0.04)
     suite.device.control('pot_jump 0.02')
-    after = ros_now(suite.gripper.ros)
     reply = suite.gripper.set_opening(0.05)
     assert reply.success, reply.message
-    # On states published after the request: the last one of the move to 0.04 was at_target.
+    # On states of this move only: those of the move to 0.04 are at_target too, and one can
+    # be published (and stamped) while the request is on its way.
+    after = ros_now(suite.gripper.ros)
     suite.gripper.state.wait_for(
         lambda m: header_stamp_s(m) > after and (
-            m.mode != GripperState.POSITIONING or m.at_target), 15.0, 'the move finished')
+            m.mode != GripperState.POSITIONING
+            or (m.at_target and m.target_opening == pytest.approx(0.05))),
+        15.0, 'the move finished')
     wait_until(lambda: suite.device.status()['voltage_v'] == 0.0, 3.0, '0 V at the end')
     time.sleep(0.5)
     status = suite.device.status()
@@ -402,12 +405,9 @@ def test_estimator_killed_during_hold(suite):
     eq. 4.45 from the sensors itself): still grasping (HOLDING, or FORCE_CONTROL when it
     corrects the held force within its band), the true force at the target and the true
     opening unchanged; its /diagnostics status turns WARN and names the missing estimator.
-
-    Known, not the estimator's absence: on a loaded machine the SIGKILL of a /sensors reader
-    can stall the driver's other readers for about 1 s (Fast DDS shared-memory transport; seen
-    1.016 s). The controller then faults on stale data and drops to IDLE, as it must; the
-    screw keeps the grasp at 0 V. That case is recorded in the notes and judged on the
-    device's truth only."""
+    The kill does not stall the controller's sensor stream: no stale-data FAULT (with Fast
+    DDS's shared-memory transport it did, for about 1 s; the suite runs on UDP,
+    gripper_common/transport.py)."""
     suite.gripper.grasp(suite.device)
     time.sleep(1.0)   # the gauges' release after contact may make the force loop correct once
     held_m = suite.device.status()['opening_m']
@@ -421,11 +421,9 @@ def test_estimator_killed_during_hold(suite):
     stalled = [m.detail for m in suite.gripper.state.snapshot()
                if m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec > killed and
                m.mode == GripperState.FAULT and refusal_code(m.detail) == Fault.STALE_DATA]
-    if stalled:
-        suite.notes.append(f'transport stall after the kill: {stalled[0]}')
-    else:
-        assert values['_level'] == 1 and values['mode'] in ('HOLDING', 'FORCE_CONTROL'), values
-        assert suite.gripper.mode() in (GripperState.HOLDING, GripperState.FORCE_CONTROL)
+    assert not stalled, f'the sensor stream stalled after the kill: {stalled[0]}'
+    assert values['_level'] == 1 and values['mode'] in ('HOLDING', 'FORCE_CONTROL'), values
+    assert suite.gripper.mode() in (GripperState.HOLDING, GripperState.FORCE_CONTROL)
     status = suite.device.status()
     assert abs(status['opening_m'] - held_m) < 2e-5
     assert status['finger_force_n'] == pytest.approx(MEDIUM_N, abs=0.1 * MEDIUM_N)

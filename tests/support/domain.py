@@ -9,7 +9,7 @@ import fcntl
 import os
 import tempfile
 
-from gripper_common.transport import use_suite_transport
+from gripper_common.transport import use_loopback_udp
 
 _held = []
 
@@ -32,8 +32,7 @@ def isolate_session() -> int:
     """Set the environment every process of this session inherits; return the domain id."""
     domain = int(os.environ.get('GRIPPER_TEST_DOMAIN_ID') or claim_domain_id())
     os.environ['ROS_DOMAIN_ID'] = str(domain)
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
     os.environ['PYTHONUNBUFFERED'] = '1'
-    use_suite_transport()   # the nodes' transport, for the test process too
+    use_loopback_udp()   # on this host, UDP only: for the nodes and the test process
     return domain

@@ -29,6 +29,20 @@ def start_driver(ros, launch, *params: str, namespace: str = '', label: str = 'd
     return process
 
 
+def start_refused(launch, executable: str, *params: str, timeout_s: float = 20.0):
+    """Start ``executable`` with parameters it must refuse; return it once it has exited (its
+    exit code is the caller's to judge). It runs under a node name of its own: a participant
+    that exits a few tenths of a second after it was born can leave the others' graph only at
+    its DDS lease's end, 20 s later (gripper_common/node_runner.py), and its services must not
+    stand in for those of the next test's node."""
+    args = ['--ros-args', '-r', f'__node:=refused_{executable}']
+    for param in params:
+        args += ['-p', param]
+    process = launch(executable, *args, label=f'refused {executable}')
+    process.wait(timeout_s)
+    return process
+
+
 def wait_publishing(ros, process, message_type, topic: str, timeout_s: float = 30.0) -> None:
     """Wait for a message on ``topic`` on a subscription made now, so from ``process``: the
     graph keeps the names of a process stopped a moment ago (the previous test's driver), so
@@ -101,8 +115,20 @@ class Commander:
             else '/cmd/armature_voltage'
         self.clock = ros.node.get_clock()
         self.publisher = ros.publisher(ArmatureCommand, topic, COMMAND_QOS)
+        self._matched = False
+
+    def wait_matched(self, timeout_s: float = 10.0) -> None:
+        """Wait until the driver's subscription has matched this publisher: commands published
+        before discovery completes are lost, and a hold of a few tenths of a second would
+        lose its start to it (measured here: a 0.5 s hold reached the driver 0.2 s late)."""
+        if not self._matched:
+            wait_until(lambda: self.publisher.get_subscription_count() > 0, timeout_s,
+                       f'a subscriber of {self.publisher.topic_name}')
+            self._matched = True
 
     def hold(self, voltage_v: float, seconds: float, period_s: float = 0.01) -> None:
+        """Publishes ``voltage_v`` for ``seconds`` from when the driver hears it."""
+        self.wait_matched()
         end = time.monotonic() + seconds
         while time.monotonic() < end:
             self.publish(voltage_v)
@@ -111,6 +137,7 @@ class Commander:
     def hold_until(self, voltage_v: float, done, timeout_s: float, what: str,
                    period_s: float = 0.01) -> None:
         """Publishes ``voltage_v`` until ``done()``; a late first delivery costs no margin."""
+        self.wait_matched(timeout_s)
         end = time.monotonic() + timeout_s
         while not done():
             if time.monotonic() > end:
