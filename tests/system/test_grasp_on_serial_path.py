@@ -15,7 +15,7 @@ import pytest
 from gripper_msgs.msg import GripperState
 from gripper_msgs.srv import SetForce
 from support.processes import wait_until
-from support.reliability import Gripper, ros_now, start_serial_suite
+from support.reliability import Gripper, start_serial_suite
 from support.suite import VirtualDevice
 
 pytestmark = pytest.mark.system
@@ -55,10 +55,9 @@ def test_set_opening_onto_the_object_then_set_force_twice(serial_suite):
                    gripper.state.latest().at_target, 10.0,
                    f'the move onto the object to end ({gripper.describe()})')
         time.sleep(0.5)
-        requested = ros_now(gripper.ros)
-        reply = gripper.set_force(level=SetForce.Request.MEDIUM, width=0.03)
-        assert reply.success, reply.message
-        gripper.wait_mode(GripperState.HOLDING, timeout_s=GRASP_TIMEOUT_S, after=requested)
+        # set_force MEDIUM with the width 0.03 until HOLDING; asked again if a stale-data
+        # FAULT ended it (seen with one core busy: the serial stream paused 0.5 s)
+        gripper.grasp(device, SetForce.Request.MEDIUM, timeout_s=GRASP_TIMEOUT_S)
         gripper.state.clear()
         held = _hold_true_forces(device, HOLD_S)
         modes = {message.mode for message in gripper.state.snapshot()}
