@@ -385,7 +385,8 @@ class GripperController:
         estimate = Estimate(time_s=self.time_s, opening_m=float(x), velocity_m_per_s=float(v),
                             force_n=holding_force_n(self._filtered_forces),
                             contact_force_n=float(self._fast_forces.max()),
-                            voltage_v=self.voltage_v, applied_voltage_v=m.armature_voltage_v)
+                            voltage_v=self.voltage_v, applied_voltage_v=m.armature_voltage_v,
+                            sample_time_s=m.stamp_s)
         desired = sup.update(estimate, self._step_dt)
         if fresh:
             self._track_force_zero(m, estimate)

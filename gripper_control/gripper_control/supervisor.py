@@ -50,6 +50,11 @@ class Estimate:
     contact_force_n: float
     voltage_v: float
     applied_voltage_v: float | None = None
+    sample_time_s: float | None = None     # stamp of the sample it is from (None: time_s)
+
+    @property
+    def sample_s(self) -> float:
+        return self.time_s if self.sample_time_s is None else self.sample_time_s
 
     @property
     def driving(self) -> bool:
@@ -128,12 +133,19 @@ class StallDetector:
     """No position progress over a window while driving -> stalled (not a noisy velocity).
 
     Progress is the decrease of |target - opening| between the oldest sample kept in the
-    window and now; the window refills after every new target.
+    window and now, on the samples' stamps: steps on a sample seen before (the watchdog's,
+    while the stream pauses) add no time. The window refills after every new target, and
+    after a gap of more than ``max_gap_s`` between samples: the controller heard none, the
+    driver heard no command it could time, and its command timeout (0.2 s by default) stopped
+    the motor. Without that, a stream paused for 0.5 s on a loaded machine read as a stall (a
+    fresh-clone run with one core busy: "stalled at 0.0356 m", then the stale-data FAULT of
+    the same pause).
     """
 
-    def __init__(self, window_s: float, progress_m: float) -> None:
+    def __init__(self, window_s: float, progress_m: float, max_gap_s: float = 0.1) -> None:
         self.window_s = window_s
         self.progress_m = progress_m
+        self.max_gap_s = max_gap_s
         self.reset()
 
     def reset(self) -> None:
@@ -144,6 +156,10 @@ class StallDetector:
             self.reset()
             return False
         history = self._history
+        if history and time_s <= history[-1][0]:
+            return False    # a sample seen before: nothing new about progress
+        if history and time_s - history[-1][0] > self.max_gap_s:
+            history.clear()
         history.append((time_s, distance_m))
         while len(history) > 1 and time_s - history[1][0] >= self.window_s:
             history.popleft()
@@ -343,7 +359,7 @@ class Supervisor:
             if self._deadline_s is not None:
                 self._deadline_s = max(self._deadline_s, e.time_s + (
                     self.config.move_timeout_margin_s / self.positioner.gain_scale))
-        if self.stall.update(e.time_s, abs(target - e.opening_m), e.driving):
+        if self.stall.update(e.sample_s, abs(target - e.opening_m), e.driving):
             if abs(target - e.opening_m) <= self.config.positioning.restart_error_m:
                 # Friction holds the fingers this close to the target (where the positioner
                 # would not restart a move either): arrived, not an obstacle.
@@ -419,7 +435,7 @@ class Supervisor:
             # The object's face may be anywhere in the gap above the goal (a squeeze goal
             # lies inside the object): never faster than the search speed there.
             speed = min(speed, cfg.search_speed_m_per_s)
-        if self.stall.update(e.time_s, e.opening_m - self.stroke_min_m, e.driving):
+        if self.stall.update(e.sample_s, e.opening_m - self.stroke_min_m, e.driving):
             self.stalled = True
             self.stop(f'no contact found: stalled at {e.opening_m:.4f} m while closing with '
                       f'{e.contact_force_n:.1f} N')

@@ -181,6 +181,11 @@ def serve_control(device: VirtualDevice, path: str) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
+    # SIGINT and SIGTERM are a stop request from the start: one during the set-up (building
+    # the plant's matrices takes seconds on a loaded machine) ends it with 0, not a traceback.
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
     parser = argparse.ArgumentParser(
         description='The simulated gripper behind a pseudo-terminal, speaking the driver\'s '
                     'serial protocol.')
@@ -214,8 +219,7 @@ def main(argv: list[str] | None = None) -> None:
         simulator.reset(args.initial_opening)
     pty = PseudoTerminal(args.link)
     device = VirtualDevice(simulator, pty, args.rate_hz, args.watchdog_s)
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: device.stop.set())
+    device.stop = stop
     link_note = f' (linked at {args.link})' if args.link else ''
     print(f'virtual_device: serving {pty.slave_path}{link_note}, scenario {scenario.name}, '
           f'{args.rate_hz:g} Hz', flush=True)

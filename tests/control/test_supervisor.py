@@ -52,6 +52,17 @@ def test_stall_detector_needs_a_full_window_without_progress():
     assert not s.update(3.0, 0.0, False)
 
 
+def test_stall_detector_restarts_its_window_after_a_gap_in_the_samples():
+    s = StallDetector(window_s=0.5, progress_m=1e-4, max_gap_s=0.1)
+    assert not any(s.update(t * 0.01, 0.01, True) for t in range(20))
+    # a 0.4 s pause of the stream: no command went out, the motor stopped; not a stall
+    assert not any(s.update(0.59 + t * 0.01, 0.01, True) for t in range(50))
+    assert s.update(1.09, 0.01, True), 'a full window without progress after the gap is one'
+    s.reset()
+    # the watchdog stepping on one sample again and again adds no time
+    assert not any(s.update(0.2, 0.01, True) for _ in range(100))
+
+
 def test_positioning_stops_on_unexpected_contact(feed):
     assert feed.c.set_opening(0.03).success
     result = feed(0.05)

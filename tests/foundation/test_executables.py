@@ -5,6 +5,7 @@ import signal
 
 import pytest
 
+from support.processes import wait_until
 from support.suite import start_refused
 
 pytestmark = pytest.mark.system
@@ -38,7 +39,13 @@ def test_bad_parameter_is_refused_at_start_up_naming_the_bound(launch, executabl
 
 
 def test_virtual_device_exits_cleanly(launch):
+    """SIGINT once it serves its pty: exit 0. (Judged on a device that serves: a SIGINT one
+    second after the start once met it still building the plant's matrices, under one busy
+    core; it now takes that as a stop too.)"""
     process = launch('virtual_device')
-    assert process.wait(1.0) is None, process.log()
+    wait_until(lambda: 'serving' in process.log() or not process.alive(), 30.0,
+               'virtual_device serving')
+    assert process.alive(), process.log()
     process.send(signal.SIGINT)
-    assert process.wait(15.0) == 0
+    assert process.wait(15.0) == 0, process.log()
+    assert 'Traceback' not in process.log()

@@ -231,7 +231,9 @@ class Rig:
         if abs(device.status()['opening_m'] - START_M) > 1e-3:
             gripper.move_to(device, START_M, tolerance_m=1e-3)
             if gripper.mode() != GripperState.IDLE:
-                assert gripper.stop().success
+                # STOPPED_ON_CONTACT, or a FAULT of a paused stream (refuses stop until fresh
+                # data is back): the stop that waits the FAULT out
+                self.stop_out_of_fault()
         wait_until(lambda: device.status()['voltage_v'] == 0.0, 3.0, 'the device at 0 V')
 
     def stop_out_of_fault(self, timeout_s: float = 15.0) -> None:
