@@ -212,6 +212,9 @@ def estimator_config(values: Mapping[str, Any]) -> tuple[ContactEstimatorConfig 
     return config, ''
 
 
+INVALID_LOG_PERIOD_S = 60.0   # an invalid-estimate WARN at most this often, s
+
+
 class EstimatorNode(Node):
     def __init__(self) -> None:
         super().__init__('contact_estimator')
@@ -313,8 +316,13 @@ class EstimatorNode(Node):
         if not estimate.valid:
             self._invalid_count += 1
             self._last_invalid_reason = estimate.invalid_reason
-            self.get_logger().warn(f'invalid estimate: {estimate.invalid_reason}',
-                                   throttle_duration_sec=1.0)
+            # a repeated condition: one line a minute at most, the count and the last
+            # reason on /diagnostics (a 1 s throttle printed 58 lines in a 10 min hold whose
+            # fit residual hovered about its limit)
+            self.get_logger().warn(
+                f'invalid estimate: {estimate.invalid_reason} ({self._invalid_count} '
+                'invalid so far; /diagnostics counts them)',
+                throttle_duration_sec=INVALID_LOG_PERIOD_S)
         self.contact_pub.publish(estimate)
         self._last_estimate = estimate
         self._estimates += 1
