@@ -44,17 +44,13 @@ class Estimate:
     """
 
     time_s: float
+    sample_time_s: float     # stamp of the sample it is from (the stall check's clock)
     opening_m: float
     velocity_m_per_s: float
     force_n: float
     contact_force_n: float
     voltage_v: float
     applied_voltage_v: float | None = None
-    sample_time_s: float | None = None     # stamp of the sample it is from (None: time_s)
-
-    @property
-    def sample_s(self) -> float:
-        return self.time_s if self.sample_time_s is None else self.sample_time_s
 
     @property
     def driving(self) -> bool:
@@ -359,7 +355,7 @@ class Supervisor:
             if self._deadline_s is not None:
                 self._deadline_s = max(self._deadline_s, e.time_s + (
                     self.config.move_timeout_margin_s / self.positioner.gain_scale))
-        if self.stall.update(e.sample_s, abs(target - e.opening_m), e.driving):
+        if self.stall.update(e.sample_time_s, abs(target - e.opening_m), e.driving):
             if abs(target - e.opening_m) <= self.config.positioning.restart_error_m:
                 # Friction holds the fingers this close to the target (where the positioner
                 # would not restart a move either): arrived, not an obstacle.
@@ -435,7 +431,7 @@ class Supervisor:
             # The object's face may be anywhere in the gap above the goal (a squeeze goal
             # lies inside the object): never faster than the search speed there.
             speed = min(speed, cfg.search_speed_m_per_s)
-        if self.stall.update(e.sample_s, e.opening_m - self.stroke_min_m, e.driving):
+        if self.stall.update(e.sample_time_s, e.opening_m - self.stroke_min_m, e.driving):
             self.stalled = True
             self.stop(f'no contact found: stalled at {e.opening_m:.4f} m while closing with '
                       f'{e.contact_force_n:.1f} N')
