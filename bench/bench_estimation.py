@@ -63,6 +63,7 @@ from gripper_sim.scenario import ObjectSpec, Scenario
 from gripper_sim.sensors import SensorConfig
 from gripper_sim.simulator import Simulator
 
+PARTS = ('exact', 'units', 'cross-check', 'throughput')
 BANDS_N = [(1.0, 3.0), (3.0, 7.0), (7.0, 15.0), (15.0, 25.0)]
 FULL_SCALE_N = 25.0
 METHODS = ('model', 'decoupled', 'nn')
@@ -455,7 +456,12 @@ def main() -> None:
     parser.add_argument('--units', type=int, default=20,
                         help='simulated units of the imperfect-gauge benchmark (default 20; 0: '
                              'skip it)')
+    parser.add_argument('--parts', default=','.join(PARTS),
+                        help=f'comma-separated parts to run, of {",".join(PARTS)} (default all)')
     args = parser.parse_args()
+    parts = set(args.parts.split(','))
+    if not parts <= set(PARTS):
+        parser.error(f'--parts: unknown {",".join(sorted(parts - set(PARTS)))}')
     description = GripperDescription.default()
     try:
         network = OneHiddenLayerNetwork.load(DEFAULT_MODEL_FILE)
@@ -465,11 +471,14 @@ def main() -> None:
     print(GOALS + '\n')
     print('report network: evaluated only in the beam cross-check (its own decoupled domain, '
           'finger 1, gauges 1-3); it cannot be mapped to SI, see there\n')
-    simulator_benchmark(description, args.quick, network is not None)
-    if args.units > 0:
+    if 'exact' in parts:
+        simulator_benchmark(description, args.quick, network is not None)
+    if 'units' in parts and args.units > 0:
         units_benchmark(description, args.units, args.quick, network is not None)
-    beam_cross_check(description, network, args.quick)
-    throughput(description, network)
+    if 'cross-check' in parts:
+        beam_cross_check(description, network, args.quick)
+    if 'throughput' in parts:
+        throughput(description, network)
 
 
 if __name__ == '__main__':

@@ -10,10 +10,12 @@ Gauss-Newton from a start the front gauges give (eq. 4.45 and eq. 5.49 read thro
     theta <- theta + (J' W J + P)^-1 (J' W r - P (theta - theta_prior))
 
 with W = Sigma^-1 and P the tangential prior's precision. Sigma is diagonal: each gauge's
-noise over the window averaged plus the square of its calibration residual
-(``GaugeSensitivity.residual_rms``: how far real loads on the bench fell from the bilinear
-form - a contact patch, the bridge's nonlinearity, a coefficient's error), so that a long
-window does not claim a precision the model does not have. As in the nominal solver
+noise over the window averaged plus its model error (:meth:`GaugeSensitivity.model_variance`:
+how far real loads on the bench fell from the bilinear form beyond the noise - a contact
+patch, the bridge's nonlinearity, a coefficient's error - a constant part and a part
+proportional to the load, taken at the load the iteration starts from), so that a long
+window does not claim a precision the model does not have, and a light touch is not judged
+with the model error of a heavy one. As in the nominal solver
 (:mod:`gripper_estimation.inverse`), the decision is a test on the data: the tangential force
 is *significant* when the likelihood ratio of the maximum-likelihood (ML) fit against the
 best fit with F_x = F_y = 0, sqrt(chi2_0 - chi2_ML) (2 dof), exceeds ``significance_k``; the
@@ -25,7 +27,11 @@ equations have two exact roots for a tilted load at unequal heights (see
 :meth:`gripper_estimation.inverse.ContactSolver.tangential_roots`). The caller passes the
 nominal solver's choice (the root on the face with the smaller |F_t|) as ``start``; the
 calibrated model differs from the nominal one by a few per cent, so Gauss-Newton moves to the
-calibrated model's root next to it. At a centred grasp the first-order Jacobian has rank 6
+calibrated model's root next to it. A second ML fit starts from the best fit without
+tangential force, so a start (or the window before) that sat by the far root does not keep
+it: of two fits that explain the strains alike (chi2 within ``ROOT_TIE_CHI2``) the one with
+the smaller |F_t| is kept, the nominal solver's rule; otherwise the better fit.
+At a centred grasp the first-order Jacobian has rank 6
 (F_y trades against d_y1 - d_y2 and eps_4 + eps_8 = 0): the ML fit's steps are damped
 (Levenberg-Marquardt) so they stay finite along that direction, and its covariance carries a
 weak prior N(0, ``ML_PRIOR_SIGMA_N``^2), far wider than any load the gripper takes, so it
@@ -53,6 +59,9 @@ CONVERGED = 1e-9
 ML_PRIOR_SIGMA_N = 100.0
 # The fit with F_x = F_y = 0 of the significance test: a prior this tight holds them there.
 NO_TANGENTIAL_SIGMA_N = 1.0e-6
+# Two ML fits whose chi2 differ by less than this fit the strains alike (the two exact roots
+# of SPEC §6's ruling, within the noise): the one with the smaller |F_t| is kept.
+ROOT_TIE_CHI2 = 1.0
 
 
 @dataclass(frozen=True)
@@ -90,11 +99,11 @@ class CalibratedSolver:
         self.significance_k = float(significance_k)
         c = sensitivity.coefficients
         self._blocks = (c[:GAUGES_PER_FINGER], c[GAUGES_PER_FINGER:])
-        self._model_variance = np.square(np.asarray(sensitivity.residual_rms, dtype=float))
 
-    def variances(self, scale: float) -> np.ndarray:
-        """Each gauge's variance (8,): noise of a ``scale``-weighted window plus model error."""
-        return self.strain_sigma ** 2 * scale + self._model_variance
+    def variances(self, scale: float, load_n: float) -> np.ndarray:
+        """Each gauge's variance (8,): noise of a ``scale``-weighted window plus the model
+        error under a load of magnitude ``load_n`` (N)."""
+        return self.strain_sigma ** 2 * scale + self.sensitivity.model_variance(load_n)
 
     @classmethod
     def without_offsets(cls, sensitivity: GaugeSensitivity, *args, **kwargs) -> CalibratedSolver:
@@ -144,14 +153,17 @@ class CalibratedSolver:
         ``known`` (a theta; None: zero, eq. 4.45's assumption); ``scale`` multiplies the
         variances (1 / samples averaged)."""
         known = np.zeros(PARAMETER_COUNT) if known is None else known
-        gauge_variance = self.variances(scale)
-        forces, variances = np.empty(2), np.empty(2)
+        forces, rows = np.empty(2), []
         for finger in range(2):
             inverse, lower_rest, upper_rest = self._front_row(finger, known)
             front = np.array([eps[4 * finger] - lower_rest, eps[4 * finger + 1] - upper_rest])
             forces[finger] = inverse[0] @ front
-            variances[finger] = float(np.square(inverse[0])
-                                      @ gauge_variance[4 * finger:4 * finger + 2])
+            rows.append(inverse[0])
+        load_n = math.sqrt(max(np.mean(forces), 0.0) ** 2 + known[0] ** 2 + known[1] ** 2)
+        gauge_variance = self.variances(scale, load_n)
+        variances = np.array([float(np.square(rows[finger])
+                                    @ gauge_variance[4 * finger:4 * finger + 2])
+                              for finger in range(2)])
         weights = (1.0 / variances) / np.sum(1.0 / variances)
         mismatch = forces[0] - forces[1]
         return FrontForces(forces, float(weights @ forces),
@@ -173,13 +185,14 @@ class CalibratedSolver:
         return theta
 
     # the fit ------------------------------------------------------------------------------
-    def _fit(self, eps: np.ndarray, theta: np.ndarray, scale: float,
+    def _fit(self, eps: np.ndarray, theta: np.ndarray, scale: float, load_n: float,
              prior_precision: float) -> tuple[np.ndarray, ...]:
         """Gauss-Newton under the prior N(0, 1 / prior_precision) on F_x and F_y (0: none,
         the ML fit). Steps are Levenberg-Marquardt damped (``DAMPING``), which keeps them
         finite along an unobservable direction without moving the fixed point; the
-        covariance carries at least the ML prior (``ML_PRIOR_SIGMA_N``)."""
-        weight = 1.0 / self.variances(scale)
+        covariance carries at least the ML prior (``ML_PRIOR_SIGMA_N``); the model error is
+        taken at ``load_n``."""
+        weight = 1.0 / self.variances(scale, load_n)
         precision = np.zeros((PARAMETER_COUNT, PARAMETER_COUNT))
         precision[0, 0] = precision[1, 1] = prior_precision
         for _ in range(ITERATIONS):
@@ -213,15 +226,23 @@ class CalibratedSolver:
             first = self.start(eps) if start is None else np.asarray(start, dtype=float)
             untilted = first.copy()
             untilted[0:2] = 0.0
-        ml, ml_cov, chi2 = self._fit(eps, first, scale, 0.0)
-        untilted, _, chi2_untilted = self._fit(eps, untilted, scale,
+        # one weighting for all fits (the test compares their chi2): at the start's load
+        load_n = float(np.linalg.norm(first[0:3]))
+        ml, ml_cov, chi2 = self._fit(eps, first, scale, load_n, 0.0)
+        untilted, _, chi2_untilted = self._fit(eps, untilted, scale, load_n,
                                                1.0 / NO_TANGENTIAL_SIGMA_N ** 2)
+        # the root next to no tangential force: where the start sat by the far root
+        near, near_cov, near_chi2 = self._fit(eps, untilted, scale, load_n, 0.0)
+        if near_chi2 < chi2 - ROOT_TIE_CHI2 or (
+                near_chi2 <= chi2 + ROOT_TIE_CHI2
+                and np.hypot(*near[0:2]) < np.hypot(*ml[0:2])):
+            ml, ml_cov, chi2 = near, near_cov, near_chi2
         significance = float(math.sqrt(max(chi2_untilted - chi2, 0.0)))
         significant = significance > self.significance_k
         if significant or self.prior_precision == 0.0:
             theta, cov = ml, ml_cov
         else:
-            theta, cov, _ = self._fit(eps, ml, scale, self.prior_precision)
+            theta, cov, _ = self._fit(eps, ml, scale, load_n, self.prior_precision)
         return CalibratedSolution(theta=theta, stddev=np.sqrt(np.diag(cov)),
                                   significant=significant, significance=significance, chi2=chi2,
                                   ml=ml, untilted=untilted)

@@ -26,19 +26,24 @@ calibrated forward model of the inverse.
 from __future__ import annotations
 
 import pathlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.optimize import nnls
 
 from gripper_description.description import GAUGE_COUNT, BeamParams
 
 FEATURE_NAMES = ('offset', 'F_z', 'F_z d_y', 'F_z d_x', 'F_y', 'F_x', 'F_x d_y')
 FEATURE_COUNT = len(FEATURE_NAMES)
 GAUGES_PER_FINGER = GAUGE_COUNT // 2
-FILE_FORMAT = 'gripper-gauge-sensitivity-1'
+FILE_FORMAT = 'gripper-gauge-sensitivity-2'
+# Format 1 had no model-error split: its residual is read as a constant model error.
+OLD_FILE_FORMAT = 'gripper-gauge-sensitivity-1'
 # A finger's design matrix (columns scaled to unit norm) with a condition number above this
 # does not tell its products apart: 1e4 is where 1 % of noise moves a coefficient by 100 %.
 MAX_CONDITION = 1.0e4
+# Reweighted fits of the model error's two parts (the first unweighted).
+MODEL_ERROR_REWEIGHTINGS = 4
 
 
 class CalibrationRefused(ValueError):
@@ -61,13 +66,25 @@ class GaugeSensitivity:
 
     ``coefficients`` and ``stddev`` are (8, 7), gauges 1-8 by the products of
     :data:`FEATURE_NAMES`; ``residual_rms`` (8,) is the fit's residual per gauge (strain);
-    ``samples`` how many recordings it rests on (0 for a nominal model).
+    ``samples`` how many recordings it rests on (0 for a nominal model). The residual less the
+    recordings' noise is the model error, what the bilinear form misses (a contact patch, the
+    bridge's nonlinearity, a coefficient's error): ``model_error_strain`` (8,) its part that
+    does not depend on the load, ``model_error_per_n`` (8,) its part proportional to the
+    magnitude of the finger's load (strain per N), so that a light touch is not judged with
+    the error of a 25 N load (:meth:`model_variance`).
     """
 
     coefficients: np.ndarray
     stddev: np.ndarray
     residual_rms: np.ndarray
     samples: int
+    model_error_strain: np.ndarray = field(default_factory=lambda: np.zeros(GAUGE_COUNT))
+    model_error_per_n: np.ndarray = field(default_factory=lambda: np.zeros(GAUGE_COUNT))
+
+    def model_variance(self, load_n: float) -> np.ndarray:
+        """Each gauge's model-error variance (8,) under a load of magnitude ``load_n`` (N)
+        on each finger."""
+        return np.square(self.model_error_strain) + np.square(self.model_error_per_n * load_n)
 
     def strains(self, forces_n, locations_m) -> np.ndarray:
         """The eight strains (..., 8) of each finger's own-frame force (..., 2, 3) at its
@@ -110,7 +127,9 @@ class GaugeSensitivity:
     def save(self, path: str | pathlib.Path) -> None:
         np.savez(path, format=FILE_FORMAT, features=np.array(FEATURE_NAMES),
                  coefficients=self.coefficients, stddev=self.stddev,
-                 residual_rms=self.residual_rms, samples=self.samples)
+                 residual_rms=self.residual_rms, samples=self.samples,
+                 model_error_strain=self.model_error_strain,
+                 model_error_per_n=self.model_error_per_n)
 
     @classmethod
     def load(cls, path: str | pathlib.Path) -> GaugeSensitivity:
@@ -118,20 +137,33 @@ class GaugeSensitivity:
         try:
             with np.load(path, allow_pickle=False) as data:
                 file_format = str(data['format'])
-                sensitivity = cls(np.array(data['coefficients'], dtype=float),
-                                  np.array(data['stddev'], dtype=float),
-                                  np.array(data['residual_rms'], dtype=float),
-                                  int(data['samples']))
-        except (OSError, KeyError, ValueError) as error:  # missing, not .npz, fields missing
+                fields = {name: np.array(data[name], dtype=float) for name in data.files
+                          if name not in ('format', 'features')}
+        except (OSError, KeyError, ValueError) as error:  # missing, not .npz, no format
             raise ValueError(f'{path}: not a gauge calibration file ({error})') from error
-        if file_format != FILE_FORMAT:
+        if file_format not in (FILE_FORMAT, OLD_FILE_FORMAT):
             raise ValueError(f'{path}: format {file_format}, expected {FILE_FORMAT}')
+        if file_format == OLD_FILE_FORMAT and 'residual_rms' in fields:
+            fields['model_error_strain'] = fields['residual_rms']
+            fields['model_error_per_n'] = np.zeros_like(fields['residual_rms'])
+        names = ('coefficients', 'stddev', 'residual_rms', 'samples', 'model_error_strain',
+                 'model_error_per_n')
+        missing = [name for name in names if name not in fields]
+        if missing:
+            raise ValueError(f'{path}: not a gauge calibration file (no {", ".join(missing)})')
+        sensitivity = cls(fields['coefficients'], fields['stddev'], fields['residual_rms'],
+                          int(fields['samples']), fields['model_error_strain'],
+                          fields['model_error_per_n'])
         shape = (GAUGE_COUNT, FEATURE_COUNT)
         if sensitivity.coefficients.shape != shape or sensitivity.stddev.shape != shape:
             raise ValueError(f'{path}: coefficients must be {shape}, got '
                              f'{sensitivity.coefficients.shape}')
         if not np.all(np.isfinite(sensitivity.coefficients)):
             raise ValueError(f'{path}: coefficients must be finite')
+        for name in ('residual_rms', 'model_error_strain', 'model_error_per_n'):
+            values = getattr(sensitivity, name)
+            if values.shape != (GAUGE_COUNT,) or not np.all(np.isfinite(values) & (values >= 0)):
+                raise ValueError(f'{path}: {name} must be {GAUGE_COUNT} finite values >= 0')
         return sensitivity
 
 
@@ -152,6 +184,25 @@ def _design_check(finger: int, phi: np.ndarray) -> None:
             f'finger {finger + 1}: the recordings cannot tell {FEATURE_NAMES[weak[0]]} from '
             f'{FEATURE_NAMES[weak[1]]} (condition {condition:.3g} > {MAX_CONDITION:g}): vary '
             'them independently (other forces at other points)')
+
+
+def _model_error(residual, load_n, noise_strain: float) -> tuple[np.ndarray, np.ndarray]:
+    """The model error's constant part b and per-newton part a of each gauge (columns of
+    ``residual``, (n, gauges), dof-corrected) from the fit's squared residuals:
+    E[r^2] = v = noise^2 + b^2 + (a |F|)^2, with ``load_n`` (n,) the magnitude of each
+    recording's load on that finger, by non-negative least squares over the recordings,
+    reweighted (a squared gaussian residual has standard deviation sqrt(2) v, so each row is
+    weighted 1 / v at the previous estimate)."""
+    design = np.column_stack([np.ones_like(load_n), np.square(load_n)])
+    constant, per_n = np.empty(residual.shape[1]), np.empty(residual.shape[1])
+    for g in range(residual.shape[1]):
+        excess = np.square(residual[:, g]) - noise_strain ** 2
+        weight = np.ones_like(load_n)
+        for _ in range(MODEL_ERROR_REWEIGHTINGS):
+            (b2, a2), _ = nnls(design * weight[:, None], excess * weight)
+            weight = 1.0 / (noise_strain ** 2 + design @ (b2, a2))
+        constant[g], per_n[g] = np.sqrt(b2), np.sqrt(a2)
+    return constant, per_n
 
 
 def fit_sensitivity(forces_n, locations_m, strains, noise_strain: float,
@@ -182,6 +233,7 @@ def fit_sensitivity(forces_n, locations_m, strains, noise_strain: float,
     coefficients = np.empty((GAUGE_COUNT, FEATURE_COUNT))
     stddev = np.empty_like(coefficients)
     residual_rms = np.empty(GAUGE_COUNT)
+    constant, per_n = np.empty(GAUGE_COUNT), np.empty(GAUGE_COUNT)
     for finger in range(2):
         phi = features(forces[:, finger, :], locations[:, finger, :])
         _design_check(finger, phi)
@@ -194,13 +246,16 @@ def fit_sensitivity(forces_n, locations_m, strains, noise_strain: float,
         coefficients[gauges] = solution.T
         stddev[gauges] = rms[:, None] * np.sqrt(np.diag(inverse))[None, :]
         residual_rms[gauges] = rms
+        constant[gauges], per_n[gauges] = _model_error(
+            residual * np.sqrt(n / dof), np.linalg.norm(forces[:, finger, :], axis=1),
+            noise_strain)
     worst = int(np.argmax(residual_rms))
     if residual_rms[worst] > max_residual_factor * noise_strain:
         raise CalibrationRefused(
             f'gauge {worst + 1}: residual {residual_rms[worst] * 1e6:.2f} uE RMS is more than '
             f'{max_residual_factor:g} x the stated noise {noise_strain * 1e6:.2f} uE: a load '
             'recorded wrong, a damaged gauge or a load the model lacks')
-    return GaugeSensitivity(coefficients, stddev, residual_rms, n)
+    return GaugeSensitivity(coefficients, stddev, residual_rms, n, constant, per_n)
 
 
 def calibrate_recording(recording_path, out_path, beam: BeamParams) -> str:

@@ -95,11 +95,15 @@ def test_significance_is_a_test_on_the_data(description):
     assert tilted.significant and tilted.significance > 10.0
 
 
-def test_the_calibration_residual_is_a_noise_floor(description):
-    """A window's noise falls with its length; the model error the bench measured does not."""
+def test_the_model_error_is_a_floor_that_grows_with_the_load(description):
+    """A window's noise falls with its length; the model error the bench measured does not,
+    and its proportional part is smaller under a light load than under a heavy one."""
     sensitivity = GaugeSensitivity.nominal(description.beam)
-    floored = dataclasses.replace(sensitivity, residual_rms=np.full(8, 0.05e-6))
-    np.testing.assert_allclose(CalibratedSolver(sensitivity, SIGMA).variances(1e-6),
+    floored = dataclasses.replace(sensitivity, model_error_strain=np.full(8, 0.05e-6),
+                                  model_error_per_n=np.full(8, 0.01e-6))
+    np.testing.assert_allclose(CalibratedSolver(sensitivity, SIGMA).variances(1e-6, 20.0),
                                SIGMA ** 2 * 1e-6)
-    np.testing.assert_allclose(CalibratedSolver(floored, SIGMA).variances(1e-6),
-                               0.05e-6 ** 2 + SIGMA ** 2 * 1e-6)
+    for load_n in (2.0, 20.0):
+        np.testing.assert_allclose(
+            CalibratedSolver(floored, SIGMA).variances(1e-6, load_n),
+            0.05e-6 ** 2 + (0.01e-6 * load_n) ** 2 + SIGMA ** 2 * 1e-6)

@@ -79,3 +79,39 @@ def test_a_file_that_is_not_a_calibration_is_refused(tmp_path):
     np.savez(path, something=np.zeros(3))
     with pytest.raises(ValueError, match='not a gauge calibration file'):
         GaugeSensitivity.load(path)
+
+
+def test_the_model_error_is_split_into_a_constant_and_a_per_newton_part(description, tmp_path):
+    """A load the bilinear form lacks, growing with the load (as a contact patch's does), is
+    found per newton, not as a floor that would swamp a light touch; noise is not counted."""
+    forces, locations = _loads(np.random.default_rng(6), 400)
+    rng = np.random.default_rng(7)
+    noise, per_n = 0.1e-6, 0.02e-6
+    readings = GaugeSensitivity.nominal(description.beam).strains(forces, locations)
+    load_n = np.linalg.norm(forces[:, 0, :], axis=1)
+    readings += rng.normal(0.0, noise, readings.shape)
+    readings += rng.normal(0.0, 1.0, readings.shape) * per_n * load_n[:, None]
+    fitted = fit_sensitivity(forces, locations, readings, noise, max_residual_factor=10.0)
+    np.testing.assert_allclose(fitted.model_error_per_n, per_n, rtol=0.25)
+    assert np.all(fitted.model_error_strain < noise)
+    light, heavy = fitted.model_variance(2.0), fitted.model_variance(20.0)
+    assert np.all(heavy > 5 * light)
+    path = tmp_path / 'unit.npz'
+    fitted.save(path)
+    loaded = GaugeSensitivity.load(path)
+    np.testing.assert_array_equal(loaded.model_error_per_n, fitted.model_error_per_n)
+    np.testing.assert_array_equal(loaded.model_error_strain, fitted.model_error_strain)
+
+
+def test_a_format_1_file_reads_its_residual_as_a_constant_model_error(description, tmp_path):
+    nominal = GaugeSensitivity.nominal(description.beam)
+    path = tmp_path / 'old.npz'
+    residual = np.full(8, 0.3e-6)
+    np.savez(path, format='gripper-gauge-sensitivity-1', coefficients=nominal.coefficients,
+             stddev=nominal.stddev, residual_rms=residual, samples=60)
+    loaded = GaugeSensitivity.load(path)
+    np.testing.assert_array_equal(loaded.model_error_strain, residual)
+    np.testing.assert_array_equal(loaded.model_error_per_n, np.zeros(8))
+    np.savez(path, format='gripper-gauge-sensitivity-9', coefficients=nominal.coefficients)
+    with pytest.raises(ValueError, match='format gripper-gauge-sensitivity-9, expected'):
+        GaugeSensitivity.load(path)

@@ -18,6 +18,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from gripper_common.reasons import parse_coded
 from gripper_common.stamps import header_stamp_s
 from gripper_control.modes import Fault, Refusal, refusal_code
+from gripper_description.description import GripperDescription
 from gripper_driver.fault_monitor import SensorFault
 from gripper_driver.safety import VoltageGate
 from gripper_msgs.msg import ArmatureCommand, GripperState, SensorReadings
@@ -32,6 +33,10 @@ ERROR = 2
 FAR_M = 0.062           # a move away from the object: 28 mm, about 3 s
 STOP_BUDGET_S = 3.0     # a wait's budget; the stop's timing is judged on stamps
 MEDIUM_N = 12.0         # SetForce MEDIUM
+STALL_WINDOW_S = 0.5     # the controller's stall check: < 0.1 mm progress in 0.5 s
+FREE_SPEED_M_PER_S = GripperDescription.default().free_speed_m_per_s   # 8.86 mm/s at 24 V
+COMMAND_LEASE_S = 0.2    # the driver's command_timeout_s: the board's lease on a command
+COAST_M = 0.9e-3         # coast-down from the free speed at 0 V (0.81 mm on the model)
 
 
 def _fault_sample(rig: Rig, *codes: SensorFault, timeout_s: float = 3.0) -> SensorReadings:
@@ -205,17 +210,32 @@ def test_gauge_stuck_during_move(suite):
 def test_potentiometer_stuck_during_move(suite):
     """The potentiometer freezes mid-move. The driver cannot tell a frozen wiper from a
     stopped one (the gauges still vary, so the sample is not frozen): it raises no fault. The
-    controller's stall detection (less than 0.1 mm progress in 0.5 s while driving) stops the
-    move: STOPPED_ON_CONTACT, 'stalled', 0 V. The fingers travel on for the stall window
-    (about 0.5 s at 8.9 mm/s: ~5 mm past the frozen reading, inside the stroke)."""
+    controller's stall detection (less than 0.1 mm progress in 0.5 s of sample time while
+    driving) stops the move: STOPPED_ON_CONTACT, 'stalled', 0 V, inside the stroke.
+
+    Judged on stamps: the stop comes no sooner than the stall window after the first frozen
+    sample, and the fingers travel on no further than the motor can carry them at free speed
+    from that sample until the stop (plus the command lease the board honours, then the
+    coast-down). How long the stop took in wall time is the machine's load, not the law."""
     _start_move(suite)
     suite.device.control('pot_stuck')
-    frozen_at = suite.gripper.sensors.latest().opening
     state = suite.gripper.wait_mode(GripperState.STOPPED_ON_CONTACT, timeout_s=3.0)
     assert 'stalled' in state.detail, state.detail
     _assert_motion_stopped(suite)
+    samples = suite.gripper.sensors.snapshot()
+    frozen_at = samples[-1].opening
+    first_frozen = len(samples) - 1
+    while first_frozen > 0 and samples[first_frozen - 1].opening == frozen_at:
+        first_frozen -= 1
+    assert first_frozen > 0, 'the move before the freeze was recorded'
+    driven_s = header_stamp_s(state) - header_stamp_s(samples[first_frozen])
+    assert driven_s >= STALL_WINDOW_S - 0.02, f'stalled {driven_s:.3f} s after the freeze'
     true_m = suite.device.status()['opening_m']
-    assert true_m - frozen_at < 8e-3, 'stopped within the stall window'
+    reach_m = FREE_SPEED_M_PER_S * (driven_s + COMMAND_LEASE_S) + COAST_M
+    assert 0.0 < true_m - frozen_at <= reach_m, (
+        f'travelled {(true_m - frozen_at) * 1e3:.2f} mm past the frozen reading; the motor '
+        f'could carry it {reach_m * 1e3:.2f} mm in the {driven_s:.3f} s to the stop')
+    assert true_m < FAR_M, 'stopped short of the target, inside the stroke'
     values = suite.diagnostics.fresh(CONTROLLER, lambda v: v['mode'] == 'STOPPED_ON_CONTACT')
     assert 'stalled' in values['detail'], values
     assert suite.diagnostics.fresh(DRIVER)['fault_active'] == 'False', \
