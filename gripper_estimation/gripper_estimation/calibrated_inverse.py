@@ -27,10 +27,12 @@ equations have two exact roots for a tilted load at unequal heights (see
 :meth:`gripper_estimation.inverse.ContactSolver.tangential_roots`). The caller passes the
 nominal solver's choice (the root on the face with the smaller |F_t|) as ``start``; the
 calibrated model differs from the nominal one by a few per cent, so Gauss-Newton moves to the
-calibrated model's root next to it. A second ML fit starts from the best fit without
-tangential force, so a start (or the window before) that sat by the far root does not keep
-it: of two fits that explain the strains alike (chi2 within ``ROOT_TIE_CHI2``) the one with
-the smaller |F_t| is kept, the nominal solver's rule; otherwise the better fit.
+calibrated model's root next to it. More ML fits start from the best fit without
+tangential force and from ``alternative`` (the caller's nominal root on the current window),
+so a start (or the window before) that sat by the far root does not keep it: of two fits that
+explain the strains alike (chi2 within ``ROOT_TIE_CHI2``) the one with its contacts on the
+face (``face``), then the smaller |F_t|, is kept, the nominal solver's rule; otherwise the
+better fit.
 At a centred grasp the first-order Jacobian has rank 6
 (F_y trades against d_y1 - d_y2 and eps_4 + eps_8 = 0): the ML fit's steps are damped
 (Levenberg-Marquardt) so they stay finite along that direction, and its covariance carries a
@@ -48,6 +50,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from gripper_estimation.gauge_calibration import GAUGES_PER_FINGER, GaugeSensitivity
+from gripper_estimation.inverse import FaceExtent
 
 PARAMETER_COUNT = 7
 ITERATIONS = 20
@@ -89,7 +92,8 @@ class CalibratedSolver:
     """Weighted least squares of the seven contact unknowns on a calibrated model."""
 
     def __init__(self, sensitivity: GaugeSensitivity, strain_sigma: float,
-                 tangential_prior_sigma_n: float = 0.05, significance_k: float = 4.0) -> None:
+                 tangential_prior_sigma_n: float = 0.05, significance_k: float = 4.0,
+                 face: FaceExtent | None = None) -> None:
         if not (math.isfinite(strain_sigma) and strain_sigma > 0.0):
             raise ValueError(f'strain_sigma must be finite and > 0, got {strain_sigma}')
         self.sensitivity = sensitivity
@@ -97,6 +101,7 @@ class CalibratedSolver:
         self.prior_precision = (0.0 if math.isinf(tangential_prior_sigma_n)
                                 else 1.0 / tangential_prior_sigma_n ** 2)
         self.significance_k = float(significance_k)
+        self.face = face
         c = sensitivity.coefficients
         self._blocks = (c[:GAUGES_PER_FINGER], c[GAUGES_PER_FINGER:])
 
@@ -212,13 +217,31 @@ class CalibratedSolver:
         chi2 = float(np.sum((eps - predicted) ** 2 * weight))
         return theta, covariance, chi2
 
+    def _preferred(self, candidate: tuple, incumbent: tuple) -> bool:
+        """Whether the ML fit ``candidate`` (theta, covariance, chi2) beats ``incumbent``:
+        a chi2 lower by more than ``ROOT_TIE_CHI2``; within it (two exact roots), the contacts
+        nearer the face (``face``), then the smaller |F_t|."""
+        if candidate[2] < incumbent[2] - ROOT_TIE_CHI2:
+            return True
+        if candidate[2] > incumbent[2] + ROOT_TIE_CHI2:
+            return False
+        return self._root_rank(candidate[0]) < self._root_rank(incumbent[0])
+
+    def _root_rank(self, theta) -> tuple[float, float]:
+        off_m = 0.0 if self.face is None else float(
+            self.face.distance_outside_y_m(theta[4]) + self.face.distance_outside_y_m(theta[6]))
+        return off_m, float(np.hypot(theta[0], theta[1]))
+
     def solve(self, strain, scale: float = 1.0, start=None,
-              previous: CalibratedSolution | None = None) -> CalibratedSolution:
+              previous: CalibratedSolution | None = None, alternative=None) -> CalibratedSolution:
         """The contact of both fingers in contact from the eight strains (see module);
         ``scale`` multiplies the variances (1 / samples averaged), ``start`` a theta to
         iterate from (the nominal solver's root; None: :meth:`start`); ``previous`` the
         solution of the window before (the same contact): its fits are the starts, which
-        keeps the root and takes one or two iterations."""
+        keeps the root and takes one or two iterations; ``alternative`` another theta to
+        start an ML fit from (the nominal solver's root on this window), kept if it is
+        preferred (:meth:`_preferred`), as is the fit started from the best fit without
+        tangential force."""
         eps = np.asarray(strain, dtype=float)
         if previous is not None:
             first, untilted = previous.ml, previous.untilted
@@ -228,15 +251,18 @@ class CalibratedSolver:
             untilted[0:2] = 0.0
         # one weighting for all fits (the test compares their chi2): at the start's load
         load_n = float(np.linalg.norm(first[0:3]))
-        ml, ml_cov, chi2 = self._fit(eps, first, scale, load_n, 0.0)
+        best = self._fit(eps, first, scale, load_n, 0.0)
         untilted, _, chi2_untilted = self._fit(eps, untilted, scale, load_n,
                                                1.0 / NO_TANGENTIAL_SIGMA_N ** 2)
-        # the root next to no tangential force: where the start sat by the far root
-        near, near_cov, near_chi2 = self._fit(eps, untilted, scale, load_n, 0.0)
-        if near_chi2 < chi2 - ROOT_TIE_CHI2 or (
-                near_chi2 <= chi2 + ROOT_TIE_CHI2
-                and np.hypot(*near[0:2]) < np.hypot(*ml[0:2])):
-            ml, ml_cov, chi2 = near, near_cov, near_chi2
+        # other roots: where the start (or the window before) sat by the far one
+        for other in (untilted,) if alternative is None else (untilted, alternative):
+            other = np.asarray(other, dtype=float)
+            if not np.all(np.isfinite(other)):  # a nominal root that does not exist
+                continue
+            candidate = self._fit(eps, other, scale, load_n, 0.0)
+            if self._preferred(candidate, best):
+                best = candidate
+        ml, ml_cov, chi2 = best
         significance = float(math.sqrt(max(chi2_untilted - chi2, 0.0)))
         significant = significance > self.significance_k
         if significant or self.prior_precision == 0.0:

@@ -61,6 +61,9 @@ from gripper_estimation.tare import (
 from gripper_estimation.windows import RunningWindow
 
 METHODS = ('model', 'decoupled', 'nn')
+# With a calibration, the nominal root on the long window is a rival start every this many
+# samples (25: 20 times a second at 500 Hz; :meth:`CalibratedSolver.solve`'s ``alternative``).
+CALIBRATED_RESEED_SAMPLES = 25
 
 
 @dataclass(frozen=True)
@@ -253,7 +256,8 @@ class ContactEstimator:
         self.calibrated = (
             CalibratedSolver.without_offsets(
                 GaugeSensitivity.load(self.config.calibration_file), self.config.strain_sigma,
-                self.config.tangential_prior_sigma_n, self.config.tangential_significance_k)
+                self.config.tangential_prior_sigma_n, self.config.tangential_significance_k,
+                face=self.face)
             if self.config.calibration_file is not None
             else None
         )
@@ -520,9 +524,14 @@ class ContactEstimator:
             self._mismatch_n = float(short.finger_force_z_n[0] - short.finger_force_z_n[1])
             return self._no_location_yet(short.force_z_n, short.force_z_stddev_n, short.chi2)
         previous = self._calibrated_previous if n_long > 1 else None  # the same window
-        start = None if previous is not None else self.solver.solve(eps_long.tolist(),
-                                                                    1.0 / n_long).theta
-        sol = calibrated.solve(eps_long, 1.0 / n_long, start=start, previous=previous)
+        # the nominal root on this window: the start, then a rival now and then (a young
+        # window's root can be the far one, and a warm start would keep it)
+        reseed = previous is None or self._samples % CALIBRATED_RESEED_SAMPLES == 0
+        nominal = self.solver.solve(eps_long.tolist(), 1.0 / n_long).theta if reseed else None
+        sol = calibrated.solve(eps_long, 1.0 / n_long,
+                               start=nominal if previous is None else None,
+                               previous=previous,
+                               alternative=nominal if previous is not None else None)
         self._calibrated_previous = sol
         short = calibrated.front_forces(eps, 1.0 / n_short, known=sol.theta)
         self._mismatch_n = float(short.finger_force_z_n[0] - short.finger_force_z_n[1])

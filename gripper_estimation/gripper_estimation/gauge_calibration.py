@@ -287,5 +287,7 @@ def report(fitted: GaugeSensitivity, nominal: GaugeSensitivity) -> str:
                 continue
             terms.append(f'{FEATURE_NAMES[j]} {value:.4g}+-{sigma:.2g} [{base:.4g}]')
         lines.append(f'  gauge {k + 1}: ' + ', '.join(terms)
-                     + f'; residual {fitted.residual_rms[k] * 1e6:.3f} uE')
+                     + f'; residual {fitted.residual_rms[k] * 1e6:.3f} uE (model error '
+                     f'{fitted.model_error_strain[k] * 1e6:.3f} uE + '
+                     f'{fitted.model_error_per_n[k] * 1e6:.4f} uE/N beyond the noise)')
     return '\n'.join(lines)

@@ -9,7 +9,7 @@ import pytest
 from gripper_estimation.beam import BeamSections
 from gripper_estimation.calibrated_inverse import CalibratedSolver
 from gripper_estimation.gauge_calibration import GaugeSensitivity, fit_sensitivity
-from gripper_estimation.inverse import ContactSolver
+from gripper_estimation.inverse import ContactSolver, FaceExtent
 from gripper_sim.gauges import GaugeImperfections, GaugeUnit
 
 SIGMA = 0.2e-6
@@ -74,6 +74,25 @@ def test_tilted_load_at_unequal_heights_from_the_nominal_root(description):
     assert solution.significant
     np.testing.assert_allclose(solution.theta, [*force1, *locations[0], *locations[1]],
                                rtol=0, atol=1e-6)
+
+
+def test_a_window_warm_started_at_the_far_root_goes_back_to_the_load(description):
+    """Started from F_t = 0 this tilted load converges to the other exact root (|F_t| 16 N,
+    contacts off the face); a warm start keeps it, unless a rival start (the nominal root of
+    the current window, here the load itself slightly off) is fitted too: both explain the
+    strains exactly, and the one on the face with the smaller |F_t| is kept."""
+    force1, locations = TILTED
+    truth = np.array([*force1, *np.array(locations).reshape(-1)])
+    sensitivity = GaugeSensitivity.nominal(description.beam)
+    strains = sensitivity.strains(_own(force1), np.array(locations))
+    solver = CalibratedSolver(sensitivity, SIGMA, face=FaceExtent.from_params(description.beam))
+    far = solver.solve(strains, 1.0 / 250)
+    assert np.hypot(*far.theta[:2]) > 10.0, 'the far root, as from F_t = 0'
+    assert solver.solve(strains, 1.0 / 250, previous=far).theta[1] == pytest.approx(
+        far.theta[1], abs=1e-6), 'a warm start alone keeps the root it had'
+    rival = truth + [0.3, 0.3, 0.0, 0.0, 1e-3, 0.0, -1e-3]
+    back = solver.solve(strains, 1.0 / 250, previous=far, alternative=rival)
+    np.testing.assert_allclose(back.theta, truth, rtol=0, atol=1e-6)
 
 
 def test_significance_is_a_test_on_the_data(description):
