@@ -91,6 +91,10 @@ class ContactEstimatorConfig:
     ``tangential_significance_k``: the ML tangential force counts as present (tilt check, full
     inverse reported) when the side gauges' Mahalanobis distance from what F_t = 0 predicts
     exceeds this;
+    ``strain_drift_per_sqrt_s``: the gauges' zero drift, a random walk per gauge (strain per
+    sqrt(s); 0.02e-6 is 1.2 uE in an hour, a foil gauge bridge's zero stability at steady
+    temperature): while a finger touches the zero cannot follow it, so the validity residual
+    counts the drift's variance since the zero last followed the gauges beside the noise;
     ``location_min_force_n`` / ``location_max_stddev_m``: below / above them a location is
     reported but not valid; ``model_file``: network for method "nn";
     ``calibration_file``: a gauge calibration (:meth:`GaugeSensitivity.save`) for method
@@ -99,6 +103,7 @@ class ContactEstimatorConfig:
 
     method: str = 'model'
     strain_sigma: float = 0.2e-6
+    strain_drift_per_sqrt_s: float = 0.02e-6
     filter_samples: int = 10
     location_filter_samples: int = 250
     tangential_prior_sigma_n: float = 0.05
@@ -118,6 +123,9 @@ class ContactEstimatorConfig:
             return f'method={self.method!r} must be one of {", ".join(METHODS)}'
         if not (math.isfinite(self.strain_sigma) and self.strain_sigma > 0.0):
             return f'strain_sigma={self.strain_sigma} must be > 0'
+        if not (math.isfinite(self.strain_drift_per_sqrt_s)
+                and self.strain_drift_per_sqrt_s >= 0.0):
+            return f'strain_drift_per_sqrt_s={self.strain_drift_per_sqrt_s} must be >= 0'
         if self.filter_samples < 1:
             return f'filter_samples={self.filter_samples} must be >= 1'
         if self.location_filter_samples < 1:
@@ -289,6 +297,7 @@ class ContactEstimator:
         self._invalid_samples = 0
         self._last_invalid_reason = ''
         self._residual = 0.0
+        self._residual_scale = 1.0
         self._mismatch_n = 0.0
 
     # Input checks ------------------------------------------------------------------------
@@ -352,6 +361,7 @@ class ContactEstimator:
         else:
             eps_long = eps
         windows = (eps, len(self._short), eps_long, max(len(self._long), 1))
+        self._residual_scale = self._noise_share(len(self._short))
         if contact[0] and contact[1]:
             result = self._both(stamp_s, windows, opening_m)
         else:
@@ -435,6 +445,16 @@ class ContactEstimator:
         return contact
 
     # Cases -------------------------------------------------------------------------------
+
+    def _noise_share(self, n_short: int) -> float:
+        """The share of the noise in each gauge's variance, sigma^2 / n over sigma^2 / n plus
+        the drift's variance since the zero last followed the gauges: what the normalised
+        residuals (noise only) are scaled by before they are judged."""
+        noise = self.config.strain_sigma ** 2 / n_short
+        since = self.zero.followed_s
+        drift = 0.0 if since is None else \
+            self.config.strain_drift_per_sqrt_s ** 2 * max(self._stamp_s - since, 0.0)
+        return noise / (noise + drift)
 
     def _face_location(self, location_dxdy) -> np.ndarray:
         return np.array([location_dxdy[0], location_dxdy[1] - self.face.centre_y_m])
@@ -659,7 +679,8 @@ class ContactEstimator:
         model_name,
         tangential_significant: bool | None = None,
     ) -> ContactResult:
-        self._residual = float(residual)
+        residual = float(residual) * self._residual_scale  # noise and drift since the zero
+        self._residual = residual
         views = tuple(
             FingerContactView(
                 f.in_contact,

@@ -110,6 +110,10 @@ NODE_PARAMETERS = [
     ParameterSpec('strain_sigma', _DEFAULTS.strain_sigma,
                   'gauge noise per sample, one standard deviation (dimensionless strain)',
                   1.0e-10, 1.0e-3),
+    ParameterSpec('strain_drift_per_sqrt_s', _DEFAULTS.strain_drift_per_sqrt_s,
+                  "the gauges' zero drift while a finger touches (the zero cannot follow it), "
+                  'a random walk per gauge: strain per sqrt(s); the validity residual counts '
+                  'it beside the noise', 0.0, 1.0e-3),
     ParameterSpec('filter_samples', _DEFAULTS.filter_samples,
                   'moving-average window at the sensor rate, samples (1 = no filtering)',
                   1, 1000),
@@ -183,6 +187,7 @@ def estimator_config(values: Mapping[str, Any]) -> tuple[ContactEstimatorConfig 
         _DEFAULTS,
         method=method,
         strain_sigma=values['strain_sigma'],
+        strain_drift_per_sqrt_s=values['strain_drift_per_sqrt_s'],
         filter_samples=values['filter_samples'],
         contact=ContactDetectionConfig(on_threshold_n=on_n, off_threshold_n=off_n),
         grasp=replace(GraspConfig(), edge_margin_m=values['grasp_edge_margin_m'],

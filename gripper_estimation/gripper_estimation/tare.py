@@ -272,6 +272,7 @@ class ZeroTracker:
         self.offsets = np.zeros(channels)
         self.tared_offsets = np.zeros(channels)
         self.tare_stamp_s: float | None = None
+        self.followed_s: float | None = None  # when the offsets last met the gauges' zero
         self.reference: str | None = None
         self.startup_done = False
         self._window: deque[np.ndarray] = deque(maxlen=self.config.window_samples)
@@ -314,6 +315,7 @@ class ZeroTracker:
         self._startup_count += 1
         self.offsets = self._startup_sum / self._startup_count
         self.tared_offsets = self.offsets.copy()
+        self.followed_s = stamp_s
         self.reference_samples = self._startup_count
         self.startup_done = self._startup_free_s >= self.config.startup_s
         state = 'the start-up zero' if self.startup_done else 'the provisional start-up zero'
@@ -329,6 +331,7 @@ class ZeroTracker:
         self.offsets = np.mean(np.stack(self._window), axis=0)
         self.tared_offsets = self.offsets.copy()
         self.tare_stamp_s = stamp_s
+        self.followed_s = stamp_s
         self.reference = reference
         self.reference_samples = len(self._window)
         self.startup_done = True
@@ -376,6 +379,7 @@ class ZeroTracker:
             limit = self.config.drift_max_rate_per_s * dt
             step = np.clip(step, -limit, limit)
         self.offsets = self.offsets + step
+        self.followed_s = stamp_s
 
 
 def _fingers(indices) -> str:

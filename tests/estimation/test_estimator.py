@@ -129,6 +129,41 @@ def test_unexplained_readings_flagged(sections, rng):
     assert abs(estimator.diagnostics().force_z_mismatch_n) > 3.0
 
 
+def _hold_with_drift(config, sections, mismatch_strain: float, hold_s: float):
+    """Free and open for 2 s (the start-up zero), then a 10 N grasp held ``hold_s`` while
+    gauges 2 and 6 drift apart to ``mismatch_strain`` (the two eq. 4.45 disagree), at 50 Hz
+    with a twentieth of the configured noise (none would read as stuck gauges); the last
+    estimate."""
+    estimator = ContactEstimator(config)
+    rng = np.random.default_rng(3)
+    for k in range(100):
+        estimator.update(0.02 * k, rng.normal(0.0, 0.01e-6, 8), 0.065)
+    held = strains(sections)
+    count = int(hold_s * 50)
+    result = None
+    for k in range(count + 1):
+        drift = np.zeros(8)
+        drift[[1, 5]] = 0.5 * mismatch_strain * k / count * np.array([1.0, -1.0])
+        result = estimator.update(2.0 + 0.02 * k, held + drift + rng.normal(0.0, 0.01e-6, 8),
+                                  0.03)
+    return result
+
+
+def test_zero_drift_during_a_long_hold_is_not_a_fault(sections):
+    """While a finger touches the zero cannot follow the gauges: 1 uE of mismatch grown
+    over a 10 min hold is the drift of 0.02 uE/sqrt(s) (the default), not a model failure;
+    the same mismatch one second into a grasp is."""
+    for config in (ContactEstimatorConfig(), ContactEstimatorConfig(strain_drift_per_sqrt_s=0.0)):
+        long_hold = _hold_with_drift(config, sections, 1e-6, 600.0)
+        assert long_hold.holding_force_n == pytest.approx(10.0, abs=1.0)
+        if config.strain_drift_per_sqrt_s > 0.0:
+            assert long_hold.valid, long_hold.invalid_reason
+        else:
+            assert not long_hold.valid and 'not explained' in long_hold.invalid_reason
+    sudden = _hold_with_drift(ContactEstimatorConfig(), sections, 1e-6, 1.0)
+    assert not sudden.valid and 'not explained' in sudden.invalid_reason
+
+
 def test_drift_tracked_out_of_contact(sections, rng):
     from gripper_estimation.tare import TareConfig
 
