@@ -107,7 +107,7 @@ def main() -> int:
     parser.add_argument('--idle-s', type=float, default=600.0)
     parser.add_argument('--hold-s', type=float, default=600.0)
     parser.add_argument('--domain', type=int, default=61)
-    parser.add_argument('--show', type=int, default=10, help='print the first N hold lines')
+    parser.add_argument('--show', type=int, default=10, help='print the first N lines of the idle and of the hold')
     args = parser.parse_args()
     setup_environment(args.domain)
     print(f'# bench_quiet_hold: idle {args.idle_s:g} s, hold {args.hold_s:g} s; {load_note()}')
@@ -144,8 +144,9 @@ def main() -> int:
     hold_lines = phases[f'hold {args.hold_s:g} s']
     modes = dict(controller_modes(hold_lines)) or 'none'
     print(f'controller mode changes during the hold: {modes}')
-    for line in hold_lines[:args.show]:
-        print(f'  hold: {line}')
+    for phase, lines in (('idle', phases[f'idle {args.idle_s:g} s']), ('hold', hold_lines)):
+        for line in lines[:args.show]:
+            print(f'  {phase}: {line}')
     tracebacks = sum('Traceback' in line for _, line in output.lines)
     stopped = any('all processes stopped' in line for line in stop_lines)
     print(f'gripper up on SIGTERM: exit code {code} after {time.monotonic() - stopped_s:.1f} s, '

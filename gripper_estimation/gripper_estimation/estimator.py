@@ -345,10 +345,10 @@ class ContactEstimator:
         reason = self._check_input(raw, saturated)
         if reason:
             return self._invalid(stamp_s, reason)
-        self.zero.record(raw)
         self._short.append(raw)
         mean_raw = self._short.mean()
         contact = self._zero_and_detect(float(stamp_s), mean_raw, opening_m)
+        self.zero.record(raw, touching=self.detector.referenced and (contact[0] or contact[1]))
         eps = mean_raw - self.zero.offsets
         fz = (finger_holding_forces_n(self.sections, eps) if self.calibrated is None
               else self.calibrated.front_forces(eps).finger_force_z_n)
@@ -383,8 +383,10 @@ class ContactEstimator:
 
     def _tare(self, user_word: bool) -> tuple[bool, str]:
         needed = self.config.tare.window_samples
+        # on evidence, only readings since the last touch (the user's word takes the window)
+        readings = self.zero.window_readings if user_word else self.zero.free_window_readings
         verdict, text = judge_tare(
-            readings=self.zero.window_readings, needed=needed, window=self.freedom.window(),
+            readings=readings, needed=needed, window=self.freedom.window(),
             free_opening=self.freedom.free_opening, referenced=self.detector.referenced,
             in_contact=self.detector.in_contact, rise_n=self.detector.rise_n,
             on_threshold_n=self.detector.on_n,

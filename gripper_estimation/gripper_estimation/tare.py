@@ -276,6 +276,7 @@ class ZeroTracker:
         self.reference: str | None = None
         self.startup_done = False
         self._window: deque[np.ndarray] = deque(maxlen=self.config.window_samples)
+        self._free_readings = 0  # the window's latest readings taken with no finger touching
         self._last_stamp_s: float | None = None
         self._free_since_s: float | None = None
         self._startup_sum = np.zeros(channels)
@@ -298,9 +299,16 @@ class ZeroTracker:
     def window_readings(self) -> int:
         return len(self._window)
 
-    def record(self, raw_strain: np.ndarray) -> None:
-        """Keep a valid raw reading for the next tare."""
+    @property
+    def free_window_readings(self) -> int:
+        """How many of the window's latest readings were taken with no finger touching."""
+        return min(self._free_readings, len(self._window))
+
+    def record(self, raw_strain: np.ndarray, touching: bool = False) -> None:
+        """Keep a valid raw reading for the next tare; ``touching``: a finger touched when it
+        was taken (a tare on evidence uses only the readings since the last touch)."""
         self._window.append(np.array(raw_strain, dtype=float))
+        self._free_readings = 0 if touching else self._free_readings + 1
 
     def startup(self, stamp_s: float, reading: np.ndarray, evidence: TareEvidence) -> None:
         """One sample of the start-up zero, the fingers free by ``evidence``: the offsets
@@ -395,8 +403,9 @@ def judge_tare(*, readings: int, needed: int, window: WindowEvidence | None,
     ``window``: the evidence of the tare window; ``in_contact`` / ``rise_n``: the contact
     detector's state and each finger's F_z against the free reference (or, unreferenced, the
     nominal zero). In order: a rise against the free reference (unless on the user's word);
-    too few readings; the user's word; a force that changed with the opening; evidence of
-    free fingers (the opening, their motion, the free reference); else no evidence."""
+    a force that changed with the opening (idem); too few readings (on evidence: since a
+    finger last touched); the user's word; evidence of free fingers (the opening, their
+    motion, the free reference); else no evidence."""
     touching = [i for i in range(2) if referenced and in_contact[i] and not user_word]
     if touching:
         risen = ' and '.join(f'{float(rise_n[i]):.2f} N' for i in touching)
@@ -404,17 +413,7 @@ def judge_tare(*, readings: int, needed: int, window: WindowEvidence | None,
             f'tare refused: {_fingers(touching)} in contact: F_z rose by {risen} against the '
             f'free reference ({reference}); open the gripper so that no finger touches, '
             'then tare')
-    if readings < needed:
-        return TareRefusal.TOO_FEW_READINGS, (
-            f'tare refused: {readings} valid readings of the {needed} needed; retry shortly')
-    rises = f'{float(rise_n[0]):+.2f} N, {float(rise_n[1]):+.2f} N'
-    if user_word:
-        against = f'the free reference ({reference})' if referenced else \
-            "the gauges' nominal zero"
-        return TareEvidence.FREE_BY_USER, (
-            f"{EVIDENCE_TEXT[TareEvidence.FREE_BY_USER]} (tare_free) that no finger touches; "
-            f'F_z read {rises} against {against}')
-    if window is not None and window.moving_contact:
+    if not user_word and window is not None and window.moving_contact:
         changed = [i for i in range(2) if window.force_change_n[i] > window.tolerance_n]
         by = ' and '.join(f'{window.force_change_n[i]:.2f} N' for i in changed)
         return TareRefusal.IN_CONTACT, (
@@ -422,6 +421,17 @@ def judge_tare(*, readings: int, needed: int, window: WindowEvidence | None,
             f'moved {window.moved_m * 1e3:.1f} mm (a touch or a release within the last '
             f'{window.samples} readings); tare again once the fingers have been free for '
             f'{needed} readings')
+    if readings < needed:
+        return TareRefusal.TOO_FEW_READINGS, (
+            f'tare refused: {readings} valid readings of the {needed} needed'
+            f'{"" if user_word else " since a finger last touched"}; retry shortly')
+    rises = f'{float(rise_n[0]):+.2f} N, {float(rise_n[1]):+.2f} N'
+    if user_word:
+        against = f'the free reference ({reference})' if referenced else \
+            "the gauges' nominal zero"
+        return TareEvidence.FREE_BY_USER, (
+            f"{EVIDENCE_TEXT[TareEvidence.FREE_BY_USER]} (tare_free) that no finger touches; "
+            f'F_z read {rises} against {against}')
     if window is not None and free_opening.free(window.opening_min_m):
         return TareEvidence.FREE_BY_OPENING, (
             f'{EVIDENCE_TEXT[TareEvidence.FREE_BY_OPENING]} '

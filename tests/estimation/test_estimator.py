@@ -164,6 +164,30 @@ def test_zero_drift_during_a_long_hold_is_not_a_fault(sections):
     assert not sudden.valid and 'not explained' in sudden.invalid_reason
 
 
+def test_a_tare_after_a_release_takes_no_reading_of_the_touch(sections, rng):
+    """A tare on evidence averages only readings taken since a finger last touched: right
+    after a release it asks to retry, and once the window is free the zero is the free
+    gauges' (a window still holding readings of a 12 N touch would read 0.3 N per 5 of
+    them)."""
+    from gripper_estimation.tare import TareRefusal
+
+    estimator = ContactEstimator()
+    offsets = np.array([1.0, 1.25, -0.5, 0.8, -0.6, -0.35, 0.3, 0.2]) * 1e-6
+    run(estimator, offsets, rng, count=600, opening_m=0.065)          # start-up zero, open
+    held = strains(sections, (0.0, 0.0, 12.0)) + offsets
+    run(estimator, held, rng, count=250, start_s=1.2, opening_m=0.03)
+    run(estimator, offsets, rng, count=50, start_s=1.7, opening_m=0.03)  # released
+    ok, message = estimator.tare()
+    assert not ok and message.startswith(TareRefusal.TOO_FEW_READINGS.value), message
+    assert 'since a finger last touched' in message, message
+    run(estimator, offsets, rng, count=200, start_s=1.8, opening_m=0.03)
+    ok, message = estimator.tare()
+    assert ok, message
+    np.testing.assert_allclose(estimator.diagnostics().offsets, offsets, atol=3 * SIGMA / 14)
+    result = run(estimator, held, rng, count=100, start_s=2.3, opening_m=0.03)
+    assert result.holding_force_n == pytest.approx(12.0, abs=0.1)
+
+
 def test_drift_tracked_out_of_contact(sections, rng):
     from gripper_estimation.tare import TareConfig
 
