@@ -107,7 +107,8 @@ def main() -> int:
     parser.add_argument('--idle-s', type=float, default=600.0)
     parser.add_argument('--hold-s', type=float, default=600.0)
     parser.add_argument('--domain', type=int, default=61)
-    parser.add_argument('--show', type=int, default=10, help='print the first N lines of the idle and of the hold')
+    parser.add_argument('--show', type=int, default=10,
+                        help='print the first N lines of the idle and of the hold')
     args = parser.parse_args()
     setup_environment(args.domain)
     print(f'# bench_quiet_hold: idle {args.idle_s:g} s, hold {args.hold_s:g} s; {load_note()}')
