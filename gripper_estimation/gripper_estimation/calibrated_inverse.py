@@ -63,7 +63,8 @@ ML_PRIOR_SIGMA_N = 100.0
 # The fit with F_x = F_y = 0 of the significance test: a prior this tight holds them there.
 NO_TANGENTIAL_SIGMA_N = 1.0e-6
 # Two ML fits whose chi2 differ by less than this fit the strains alike (the two exact roots
-# of SPEC §6's ruling, within the noise): the one with the smaller |F_t| is kept.
+# of SPEC §6's ruling, within the noise): the one on the face, then with the smaller |F_t|,
+# is kept (CalibratedSolver._preferred).
 ROOT_TIE_CHI2 = 1.0
 
 
