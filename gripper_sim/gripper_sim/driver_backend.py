@@ -75,11 +75,8 @@ class SimBackend(Backend):
         if self._last_poll_s is not None:
             elapsed = min(max(0.0, now_s - self._last_poll_s), MAX_CATCH_UP_S)
             powered = elapsed if self._powered_until_s is None else \
-                min(elapsed, max(0.0, self._powered_until_s - self._last_poll_s))
-            simulator.advance(self._voltage_v, powered)
-            if powered < elapsed:
-                self._voltage_v = 0.0
-                simulator.advance(0.0, elapsed - powered)
+                self._powered_until_s - self._last_poll_s
+            self._voltage_v = simulator.advance_powered(self._voltage_v, elapsed, powered)
         self._last_poll_s = now_s
         return [simulator.sample(now_s)]
 

@@ -142,6 +142,17 @@ class Simulator:
             self.plant.advance(self.voltage_v, steps, self.contact)
             self._steps += steps
 
+    def advance_powered(self, voltage_v: float, duration_s: float, powered_s: float) -> float:
+        """Integrate ``duration_s`` as a board does: ``voltage_v`` for its first ``powered_s``
+        (what is left of the command's lease or the watchdog), zero volts after. Returns the
+        voltage held at the end (0 once the lease ran out)."""
+        powered_s = min(max(0.0, powered_s), duration_s)
+        self.advance(voltage_v, powered_s)
+        if powered_s >= duration_s:
+            return voltage_v
+        self.advance(0.0, duration_s - powered_s)
+        return 0.0
+
     def _contacts(self) -> tuple[tuple[bool, bool], np.ndarray, np.ndarray, np.ndarray]:
         """(in_contact, force (2, 3), location (2, 2), noiseless strain (8,)) now.
 

@@ -104,6 +104,7 @@ class VirtualDevice:
         start_s = time.monotonic()
         last_s = start_s
         next_sample_s = start_s
+        drained_s = start_s   # when the port was last found empty: later frames came after
         while not self.stop.is_set():
             timeout = max(0.0, next_sample_s - time.monotonic())
             fds = [self.pty.master_fd] if self.pty.master_fd is not None else []
@@ -116,16 +117,15 @@ class VirtualDevice:
             if not fds:
                 time.sleep(timeout)
             if readable:
-                self._read_commands()
-            now_s = time.monotonic()
+                self._read_commands(drained_s)
+            now_s = drained_s = time.monotonic()
             if now_s < next_sample_s:
                 continue
             with self.lock:
                 self._restore_link_if_due(now_s)
+                self.voltage_v = self.simulator.advance_powered(
+                    self.voltage_v, now_s - last_s, self._powered_until_s - last_s)
                 timed_out = now_s > self._powered_until_s
-                if timed_out:
-                    self.voltage_v = 0.0
-                self.simulator.advance(self.voltage_v, now_s - last_s)
                 last_s = now_s
                 frame = encode_sample(self.simulator.sample(now_s),
                                       int((now_s - start_s) * 1e6), timed_out)
@@ -135,7 +135,14 @@ class VirtualDevice:
                 if now_s - next_sample_s > 0.1:   # fell far behind: do not burst to catch up
                     next_sample_s = now_s + 1.0 / self.link.rate_hz
 
-    def _read_commands(self) -> None:
+    def _read_commands(self, arrived_after_s: float) -> None:
+        """Apply the COMMAND frames waiting in the pty, each as if it had arrived at
+        ``arrived_after_s`` (when the port was last found empty). A real board takes
+        a frame within a millisecond of its sending; this process may have been kept off the
+        CPU for longer (a loaded machine), and a lease counted from the late reading would
+        power the motor past the driver's command timeout. Counted from the earliest possible
+        arrival, a lease never outlasts the driver's, and the voltage read now is held (by
+        run) from the previous step on, not from a later one."""
         for frame in self.parser.feed(self.pty.read()):
             if not isinstance(frame, Command):
                 continue
@@ -145,10 +152,10 @@ class VirtualDevice:
             with self.lock:
                 self.voltage_v = self.last_command_v = frame.voltage_v
                 self.commands += 1
-                self.last_command_s = time.monotonic()
+                self.last_command_s = arrived_after_s
                 hold_s = frame.lease_s if self.watchdog_s <= 0.0 else \
                     min(frame.lease_s, self.watchdog_s)
-                self._powered_until_s = self.last_command_s + hold_s
+                self._powered_until_s = arrived_after_s + hold_s
 
     def _restore_link_if_due(self, now_s: float) -> None:
         if self.pty.master_fd is None and now_s >= self.link.cut_until_s:
