@@ -17,6 +17,13 @@ observes and reports:
 - the safety invariants seen: max |armature_voltage| on sensors, samples beyond 24 V, samples
   flagged fault, the controller's FAULT mode, max |commanded voltage|.
 
+``--baseline`` also runs, in /baseline at the same rate and under the same executor, a bare
+rclpy publisher of SensorReadings (bench/_bare_publisher.py) and a bare relay that answers
+each sample with a command (bench/_bare_relay.py), and prints per process the CPU per
+sample, the samples the controller stepped on and its sample stamp -> command stamp delay
+(the controller's and the relay's own /diagnostics ``sample_to_command_ms``), beside the
+relay's. ``GRIPPER_EXECUTOR`` (gripper_common.node_runner) picks the executor of every node.
+
 ``--two-namespaces`` runs two suites side by side, /left (centred object, 34 mm) under the
 load and /right (no object, 60 mm) idle, and checks for crosstalk: each topic has only its own
 namespace's publishers, /right's sensors stay at its own opening and its controller never enters a
@@ -24,6 +31,7 @@ motion mode while /left moves, (sim) each ground truth names its own scenario.
 
     .venv/bin/python bench/bench_soak.py --duration 600 --backend serial
     .venv/bin/python bench/bench_soak.py --duration 60 --backend sim --two-namespaces
+    .venv/bin/python bench/bench_soak.py --duration 60 --rate-hz 500 --baseline
 """
 from __future__ import annotations
 
@@ -31,6 +39,8 @@ import argparse
 import collections
 import math
 import os
+import pathlib
+import re
 import statistics
 import threading
 import time
@@ -65,6 +75,8 @@ from support.ros_client import RosClient
 from support.safety_monitor import SafetyMonitor
 from support.suite import VirtualDevice, start_suite
 
+BENCH = pathlib.Path(__file__).resolve().parent
+BASELINE_NS = '/baseline'
 MAX_VOLTAGE_V = 24.0
 STATE_RATE_HZ = 50.0
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
@@ -382,23 +394,41 @@ def crosstalk_checks(ros, suites: list[Suite], figures: list[dict]) -> list[tupl
     return checks
 
 
+def start_baseline(launch, rate_hz: float) -> dict:
+    """The bare publisher and relay in BASELINE_NS, by name; waits for the relay's first
+    diagnostics elsewhere (run_soak)."""
+    return {'bare publisher': launch(str(BENCH / '_bare_publisher.py'), '--rate-hz',
+                                     f'{rate_hz:g}', '--namespace', BASELINE_NS,
+                                     label='bare-publisher', script=True),
+            'bare relay': launch(str(BENCH / '_bare_relay.py'), '--namespace', BASELINE_NS,
+                                 label='bare-relay', script=True)}
+
+
 def run_soak(ros, launch, specs: list[SuiteSpec], duration_s: float, warmup_s: float = 5.0,
-             sample_period_s: float = 2.0, progress=print) -> dict:
-    """Bring up the suites, load them for ``duration_s``, return the figures (the processes
-    stay with ``launch``: its owner stops them)."""
+             sample_period_s: float = 2.0, progress=print, baseline: bool = False) -> dict:
+    """Bring up the suites (and the bare baseline), load them for ``duration_s``, return the
+    figures (the processes stay with ``launch``: its owner stops them)."""
     diagnostics = Diagnostics()
     diag_sub = ros.node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics, 100)
     suites = [Suite(ros, launch, spec) for spec in specs]
+    bare = {}
     try:
         for suite in suites:
             progress(f'starting {suite.prefix or "/"} ({suite.spec.backend}, '
                      f'{suite.spec.rate_hz:g} Hz, {suite.spec.scenario})')
             suite.start()
+        if baseline:
+            progress(f'starting {BASELINE_NS} (bare publisher and relay, '
+                     f'{specs[0].rate_hz:g} Hz)')
+            bare = start_baseline(launch, specs[0].rate_hz)
+            wait_until(lambda: f'{BASELINE_NS}/bare_relay: relay' in diagnostics.latest, 30.0,
+                       'the bare relay\'s first diagnostics')
         load = Load(suites)
         load.start()
         time.sleep(warmup_s)
         pids = {(s.prefix or '/', name): p.pid for s in suites
                 for name, p in s.processes().items()}
+        pids.update({(BASELINE_NS, name): p.pid for name, p in bare.items()})
         pids[('', 'observer (this process)')] = os.getpid()
         sampler = ResourceSampler(pids, sample_period_s)
         diagnostics.recording = True
@@ -425,8 +455,55 @@ def run_soak(ros, launch, specs: list[SuiteSpec], duration_s: float, warmup_s: f
             suite.close()
         ros.drop(diag_sub)
     observer = resources[('', 'observer (this process)')]
+    per_sample = per_sample_rows(suites, diagnostics, resources) if bare else []
     return {'suites': figures, 'crosstalk': checks, 'observer': observer,
-            'duration_s': elapsed}
+            'duration_s': elapsed, 'per_sample': per_sample}
+
+
+def _delays_ms(diagnostics: Diagnostics, name: str) -> tuple[float, float, float]:
+    """(median p50, worst p99, max) over the per-second ``sample_to_command_ms`` windows."""
+    windows = []
+    for text in diagnostics.values(name, 'sample_to_command_ms'):
+        found = re.match(r'([\d.]+) / ([\d.]+) / ([\d.]+) ms', text)
+        if found:
+            windows.append(tuple(float(v) for v in found.groups()))
+    if not windows:
+        return math.nan, math.nan, math.nan
+    return (statistics.median(w[0] for w in windows), max(w[1] for w in windows),
+            max(w[2] for w in windows))
+
+
+def per_sample_rows(suites: list[Suite], diagnostics: Diagnostics, resources: dict) -> list:
+    """Rows of the per-sample table: each process's CPU per sample of its suite, and for the
+    controller and the relay the share of samples stepped on and the delays."""
+    def rate(name: str, key: str) -> float:
+        rates = diagnostics.floats(name, key)
+        return statistics.median(rates) if rates else math.nan
+
+    relay_rate = rate(f'{BASELINE_NS}/bare_relay: relay', 'control_rate_hz_achieved')
+    published = rate(f'{BASELINE_NS}/bare_publisher: bare', 'rate_hz_achieved')
+    cases = [(BASELINE_NS, published, {'bare relay': relay_rate / published},
+              {'bare relay': _delays_ms(diagnostics, f'{BASELINE_NS}/bare_relay: relay')})]
+    for suite in suites:
+        p = suite.prefix
+        samples_hz = _counter_rate(diagnostics, f'{p}/gripper_driver: driver',
+                                   'samples_published')
+        controller = f'{p}/gripper_controller: controller'
+        cases.append((p or '/', samples_hz,
+                      {'controller': rate(controller, 'control_rate_hz_achieved') / samples_hz},
+                      {'controller': _delays_ms(diagnostics, controller)}))
+    relay_us = resources[(BASELINE_NS, 'bare relay')]['cpu_percent'] * 1e4 / published
+    rows = []
+    for ns, samples_hz, stepped, delays in cases:
+        for (where, name), r in resources.items():
+            if where != ns:
+                continue
+            cpu_us = r['cpu_percent'] * 1e4 / samples_hz
+            delay = [f'{v:.2f}' for v in delays[name]] if name in delays else ['', '', '']
+            rows.append([ns, name, f'{samples_hz:.1f}', f'{cpu_us:.0f}',
+                         f'{cpu_us / relay_us:.2f}',
+                         f'{100.0 * stepped[name]:.2f}' if name in stepped else '', *delay])
+    return rows
 
 
 def report(result: dict) -> str:
@@ -500,6 +577,13 @@ def report(result: dict) -> str:
         out.append(table(['ns', 'request', 'p50 s', 'max s'], rows,
                          title='time from the request to its goal (set_opening: at target; '
                          'set_force: HOLDING), requests that reached it'))
+    if result['per_sample']:
+        out.append(table(['ns', 'process', 'samples/s', 'CPU us/sample', 'x bare relay',
+                          'samples stepped %', 'sample->command p50 ms', 'p99 ms', 'max ms'],
+                         result['per_sample'],
+                         title='per sample, beside the bare relay of the same run and executor '
+                         f'({os.environ.get("GRIPPER_EXECUTOR", "default")}; delays: the '
+                         "nodes' per-second windows, median p50, worst p99, max)"))
     if result['crosstalk']:
         out.append('crosstalk checks:\n' + '\n'.join(
             f'  [{"ok" if passed else "FAIL"}] {text}' for text, passed in result['crosstalk']))
@@ -519,6 +603,8 @@ def main(argv: list[str] | None = None) -> None:
                         help='/left (loaded) and /right (idle) side by side, crosstalk checks')
     parser.add_argument('--sample-period', type=float, default=2.0, help='RSS sampling, s')
     parser.add_argument('--domain-id', type=int, default=95)
+    parser.add_argument('--baseline', action='store_true',
+                        help='also run the bare publisher and relay, print the per-sample table')
     args = parser.parse_args(argv)
     setup_environment(args.domain_id)
     if args.two_namespaces:
@@ -531,7 +617,8 @@ def main(argv: list[str] | None = None) -> None:
     result = None
     try:
         result = run_soak(ros, launch, specs, args.duration, args.warmup, args.sample_period,
-                          progress=lambda text: print(text, flush=True))
+                          progress=lambda text: print(text, flush=True),
+                          baseline=args.baseline)
     except KeyboardInterrupt:
         pass    # SIGINT or SIGTERM: stop everything below, report nothing
     finally:

@@ -16,6 +16,12 @@ the next node of that name waiting (rmw_fastrtps counts request readers and repl
 Measured with a listening process: refused drivers that stayed on its graph for 20 s, 3 of
 10 with a bare exit, 1 of 16 with the node destroyed first (one born a few tenths of a second
 before may not know its peers yet). A stop by signal ends it with 0.
+
+The executor is rclpy's C++ ``EventsExecutor`` (rclpy.experimental) unless the environment
+variable ``GRIPPER_EXECUTOR`` says ``single`` (rclpy's Python SingleThreadedExecutor). Measured
+with ``bench/bench_soak.py --baseline`` (README, Performance): the Python executor rebuilds
+its wait set for every callback, which cost about half of the controller's CPU at 500 Hz. A
+value other than those two ends the process at once with exit code 2, before rclpy starts.
 """
 from __future__ import annotations
 
@@ -27,9 +33,9 @@ import rclpy
 from rclpy.executors import (
     Executor,
     ExternalShutdownException,
-    MultiThreadedExecutor,
     SingleThreadedExecutor,
 )
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
@@ -50,9 +56,28 @@ def _node_raising(error: BaseException) -> Node | None:
     return None
 
 
-def run_node(factory: Callable[[], Node], args: list[str] | None = None,
-             threads: int = 1) -> int:
+EXECUTORS: dict[str, Callable[[], Executor]] = {
+    'events': EventsExecutor,
+    'single': SingleThreadedExecutor,
+}
+EXECUTOR_VARIABLE = 'GRIPPER_EXECUTOR'
+
+
+def executor_factory() -> Callable[[], Executor]:
+    """The executor ``GRIPPER_EXECUTOR`` names (default ``events``); ValueError otherwise."""
+    name = os.environ.get(EXECUTOR_VARIABLE, 'events')
+    if name not in EXECUTORS:
+        raise ValueError(f'{EXECUTOR_VARIABLE}={name!r}: expected one of {sorted(EXECUTORS)}')
+    return EXECUTORS[name]
+
+
+def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     """Run one node in this process; return the process exit code."""
+    try:
+        make_executor = executor_factory()
+    except ValueError as error:
+        sys.stderr.write(f'[FATAL] {error}\n')
+        return 2
     use_suite_transport()
     with StopSignals() as stop:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -60,8 +85,7 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None,
         executor: Executor | None = None
         try:
             node = factory()
-            executor = MultiThreadedExecutor(num_threads=threads) if threads > 1 \
-                else SingleThreadedExecutor()
+            executor = make_executor()
             executor.add_node(node)
             while not stop.requested:
                 executor.spin_once(timeout_sec=SPIN_PERIOD_S)

@@ -29,3 +29,23 @@ class RateWindow:
         self._counts = dict.fromkeys(self._counts, 0)
         self._start_s = now_s
         return rates
+
+
+class DelayWindow:
+    """Delays (seconds) recorded since the last :meth:`summary`: what a node reports as a
+    latency on /diagnostics, e.g. the controller's sample stamp -> command stamp."""
+
+    def __init__(self) -> None:
+        self._delays_s: list[float] = []
+
+    def record(self, delay_s: float) -> None:
+        self._delays_s.append(delay_s)
+
+    def summary(self) -> str:
+        """``'p50 / p99 / max ms over n'`` of the window now ending; a new window starts."""
+        delays, self._delays_s = sorted(self._delays_s), []
+        if not delays:
+            return 'none recorded'
+        last = len(delays) - 1
+        p50, p99 = (delays[min(last, round(q * last))] * 1e3 for q in (0.5, 0.99))
+        return f'{p50:.2f} / {p99:.2f} / {delays[-1] * 1e3:.2f} ms over {len(delays)}'

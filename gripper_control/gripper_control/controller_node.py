@@ -48,7 +48,7 @@ from gripper_common.diagnostics import publish_status
 from gripper_common.node_runner import run_node
 from gripper_common.parameters import DeclaredParameters, ParameterError
 from gripper_common.qos import COMMAND_QOS, LATEST_SAMPLE_QOS
-from gripper_common.rates import RateWindow
+from gripper_common.rates import DelayWindow, RateWindow
 from gripper_common.stamps import header_stamp_s
 from gripper_control.controller import (
     ControllerState,
@@ -137,6 +137,7 @@ class ControllerNode(Node):
         self._contact_s: float | None = None
         self._goal_handle = None
         self._rates = RateWindow('steps')
+        self._sample_to_command = DelayWindow()   # sample stamp -> command stamp, s
         self._stamps_out_of_order = 0
         self._stamps_stale = 0
         self._later_fault_kinds: set[str] = set()
@@ -391,9 +392,12 @@ class ControllerNode(Node):
         self._last_step_s = now_s
         result = self.core.step(self._latest, dt_s)
         command = ArmatureCommand(voltage=float(result.voltage_v))
-        command.header.stamp = self.get_clock().now().to_msg()
+        issued = self.get_clock().now()
+        command.header.stamp = issued.to_msg()
         self.voltage_pub.publish(command)
         self._rates.count('steps')
+        if self._latest is not None:
+            self._sample_to_command.record(issued.nanoseconds * 1e-9 - self._latest.stamp_s)
         state = result.state
         if self._latest is not None:
             self._publish_joint_state(state, self._latest.stamp_s)
@@ -469,6 +473,7 @@ class ControllerNode(Node):
             status.level, status.message = DiagnosticStatus.OK, Mode(state.mode).name
         values = {'mode': Mode(state.mode).name, 'detail': state.detail,
                   'control_rate_hz_achieved': round(achieved_rate_hz, 1),
+                  'sample_to_command_ms': self._sample_to_command.summary(),
                   'voltage_v': round(state.voltage_v, 3),
                   'estimator_age_s': 'never' if estimator_age is None else round(estimator_age, 3),
                   'stamps_out_of_order': f'{self._stamps_out_of_order} samples with out-of-order '

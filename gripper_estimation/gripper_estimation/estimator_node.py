@@ -78,6 +78,7 @@ from gripper_estimation.gauge_calibration import GaugeSensitivity
 from gripper_estimation.grasp import GraspClass, GraspConfig
 from gripper_estimation.markers import StampRateLimiter, contact_markers, deleted_markers
 from gripper_estimation.messages import (
+    empty_estimate,
     estimate_message,
     invalid_estimate,
     sample_inputs,
@@ -236,6 +237,9 @@ class EstimatorNode(Node):
         self._pending_config: ContactEstimatorConfig | None = None
         self._reconfigure_error = ''
         self._last_estimate: ContactEstimate | None = None
+        # the messages of every sample, filled in place (README, Performance)
+        self._estimate_out = empty_estimate()
+        self._wrenches_out = [WrenchStamped(), WrenchStamped()]
         self._inputs = self._estimates = 0
         self._invalid_count = 0
         self._last_invalid_reason = ''
@@ -317,7 +321,7 @@ class EstimatorNode(Node):
             strain, opening_m, saturated = sample_inputs(message, self.description.bridge)
             result = self.core.update(header_stamp_s(message), strain, opening_m,
                                       saturated)
-            estimate = estimate_message(result, message.header)
+            estimate = estimate_message(result, message.header, into=self._estimate_out)
         if not estimate.valid:
             self._invalid_count += 1
             self._last_invalid_reason = estimate.invalid_reason
@@ -336,7 +340,8 @@ class EstimatorNode(Node):
         self._publish_markers(estimate, frames)
         if result is not None and result.valid:
             for publisher, wrench in zip(
-                    self.wrench_pubs, wrench_messages(result, message.header.stamp, frames),
+                    self.wrench_pubs, wrench_messages(result, message.header.stamp, frames,
+                                                      into=self._wrenches_out),
                     strict=True):
                 publisher.publish(wrench)
 

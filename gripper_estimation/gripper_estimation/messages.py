@@ -50,33 +50,45 @@ def sample_inputs(
     return strain, opening_m, saturated
 
 
-def _finger_message(finger: FingerResult) -> FingerContact:
-    message = FingerContact(in_contact=finger.in_contact,
-                            tangential_valid=finger.tangential_valid,
-                            location_valid=finger.location_valid)
+def _fill_finger(message: FingerContact, finger: FingerResult) -> None:
+    message.in_contact = bool(finger.in_contact)
+    message.tangential_valid = bool(finger.tangential_valid)
+    message.location_valid = bool(finger.location_valid)
     message.force.x, message.force.y, message.force.z = (float(v) for v in finger.force_n)
     message.force_stddev.x, message.force_stddev.y, message.force_stddev.z = (
         float(v) for v in finger.force_stddev_n)
     message.location.x, message.location.y = (float(v) for v in finger.location_m)
     message.location_stddev.x, message.location_stddev.y = (
         float(v) for v in finger.location_stddev_m)
+
+
+def empty_estimate() -> ContactEstimate:
+    """A ContactEstimate with its two fingers, for :func:`estimate_message` to fill."""
+    return ContactEstimate(fingers=[FingerContact(), FingerContact()])
+
+
+def estimate_message(result: ContactResult, header: Header,
+                     into: ContactEstimate | None = None) -> ContactEstimate:
+    """The core's result as a ContactEstimate stamped like the sensor sample it is from.
+
+    ``into``: a ContactEstimate (with two fingers) to fill instead of a new one. A node that
+    publishes one per sample keeps one: constructing it costs ~10x filling it (the generated
+    constructor and sequence setter check every element), measured in README, Performance.
+    """
+    message = into if into is not None else empty_estimate()
+    message.header.stamp = header.stamp
+    message.header.frame_id = header.frame_id
+    for finger_message, finger in zip(message.fingers, result.fingers, strict=True):
+        _fill_finger(finger_message, finger)
+    message.holding_force = float(result.holding_force_n)
+    message.holding_force_stddev = float(result.holding_force_stddev_n)
+    message.grasp = int(result.grasp)
+    message.grasp_detail = result.grasp_detail
+    message.method = result.method
+    message.valid = bool(result.valid)
+    message.invalid_reason = result.invalid_reason
+    message.residual = float(result.residual)
     return message
-
-
-def estimate_message(result: ContactResult, header: Header) -> ContactEstimate:
-    """The core's result as a ContactEstimate stamped like the sensor sample it is from."""
-    return ContactEstimate(
-        header=Header(stamp=header.stamp, frame_id=header.frame_id),
-        fingers=[_finger_message(f) for f in result.fingers],
-        holding_force=float(result.holding_force_n),
-        holding_force_stddev=float(result.holding_force_stddev_n),
-        grasp=int(result.grasp),
-        grasp_detail=result.grasp_detail,
-        method=result.method,
-        valid=bool(result.valid),
-        invalid_reason=result.invalid_reason,
-        residual=float(result.residual),
-    )
 
 
 def invalid_estimate(header: Header, reason: str, method: str,
@@ -126,17 +138,16 @@ def finger_wrench(finger: FingerResult) -> tuple[np.ndarray, np.ndarray]:
     return force, np.cross(r, force)
 
 
-def wrench_messages(result: ContactResult, stamp: TimeMsg,
-                    frame_ids: tuple[str, str]) -> list[WrenchStamped]:
-    """One WrenchStamped per finger, in that finger's frame."""
-    messages = []
-    for finger, frame_id in zip(result.fingers, frame_ids, strict=True):
+def wrench_messages(result: ContactResult, stamp: TimeMsg, frame_ids: tuple[str, str],
+                    into: list[WrenchStamped] | None = None) -> list[WrenchStamped]:
+    """One WrenchStamped per finger, in that finger's frame (``into``: two to fill)."""
+    messages = into if into is not None else [WrenchStamped(), WrenchStamped()]
+    for message, finger, frame_id in zip(messages, result.fingers, frame_ids, strict=True):
         force, torque = finger_wrench(finger)
-        message = WrenchStamped(header=Header(stamp=stamp, frame_id=frame_id))
+        message.header.stamp = stamp
+        message.header.frame_id = frame_id
         message.wrench.force.x, message.wrench.force.y, message.wrench.force.z = (
             float(v) for v in force)
         message.wrench.torque.x, message.wrench.torque.y, message.wrench.torque.z = (
             float(v) for v in torque)
-        messages.append(message)
     return messages
-

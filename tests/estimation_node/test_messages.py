@@ -15,6 +15,7 @@ from gripper_estimation.beam import BeamSections, gripper_strains
 from gripper_estimation.estimator import ContactEstimator
 from gripper_estimation.estimator_node import NODE_PARAMETERS, estimator_config
 from gripper_estimation.messages import (
+    empty_estimate,
     estimate_message,
     finger_wrench,
     invalid_estimate,
@@ -101,3 +102,25 @@ def test_no_wrench_out_of_contact():
     result = core.update(0.0, np.zeros(8))
     force, torque = finger_wrench(result.fingers[0])
     assert not force.any() and not torque.any()
+
+
+def test_a_message_filled_in_place_equals_a_new_one_and_keeps_nothing_old():
+    """The node fills one ContactEstimate and two WrenchStamped per sample: what it publishes
+    must be what a new message would carry, with nothing left of the previous sample."""
+    sections = BeamSections.from_params(DESCRIPTION.beam)
+    force = np.array([1.0, 0.5, 9.0])
+    strain = gripper_strains(sections, [force, force * [1, -1, 1]], [(0.0, 0.025), (0, 0.025)])
+    core = ContactEstimator(None, DESCRIPTION)
+    touching = [core.update(0.002 * k, strain, 0.04) for k in range(20)][-1]
+    free = ContactEstimator(None, DESCRIPTION).update(0.0, np.zeros(8), 0.06)
+    first = Header(stamp=TimeMsg(sec=3), frame_id='gripper')
+    later = Header(stamp=TimeMsg(sec=4, nanosec=7), frame_id='other')
+    reused = estimate_message(touching, first, into=empty_estimate())
+    wrenches = wrench_messages(touching, first.stamp, ('f1', 'f2'))
+    assert reused.fingers[0].in_contact and reused.holding_force > 8.0
+    for result in (free, touching):
+        filled = estimate_message(result, later, into=reused)
+        assert filled is reused
+        assert filled == estimate_message(result, later)
+        assert wrench_messages(result, later.stamp, ('a', 'b'), into=wrenches) == \
+            wrench_messages(result, later.stamp, ('a', 'b'))

@@ -49,3 +49,13 @@ def test_virtual_device_exits_cleanly(launch):
     process.send(signal.SIGINT)
     assert process.wait(15.0) == 0, process.log()
     assert 'Traceback' not in process.log()
+
+
+@pytest.mark.parametrize('executable', ['driver', 'controller', 'estimator'])
+def test_an_unknown_executor_is_refused_at_start_up(launch, executable):
+    """GRIPPER_EXECUTOR names the executor (gripper_common.node_runner); a typo is refused,
+    naming the choices, before the node joins the graph."""
+    process = launch(executable, env={'GRIPPER_EXECUTOR': 'evnets'})
+    assert process.wait(30.0) == 2, process.log()
+    log = process.log()
+    assert "GRIPPER_EXECUTOR='evnets'" in log and "'events', 'single'" in log, log
