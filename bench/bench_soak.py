@@ -40,7 +40,6 @@ import collections
 import math
 import os
 import pathlib
-import re
 import statistics
 import threading
 import time
@@ -61,6 +60,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from std_srvs.srv import Trigger
 
+from gripper_common.rates import DelayWindow
 from gripper_common.stamps import stamp_s
 from gripper_msgs.msg import (
     ArmatureCommand,
@@ -455,54 +455,48 @@ def run_soak(ros, launch, specs: list[SuiteSpec], duration_s: float, warmup_s: f
             suite.close()
         ros.drop(diag_sub)
     observer = resources[('', 'observer (this process)')]
-    per_sample = per_sample_rows(suites, diagnostics, resources) if bare else []
+    per_sample = per_sample_rows(figures, diagnostics, resources) if bare else []
     return {'suites': figures, 'crosstalk': checks, 'observer': observer,
             'duration_s': elapsed, 'per_sample': per_sample}
 
 
 def _delays_ms(diagnostics: Diagnostics, name: str) -> tuple[float, float, float]:
     """(median p50, worst p99, max) over the per-second ``sample_to_command_ms`` windows."""
-    windows = []
-    for text in diagnostics.values(name, 'sample_to_command_ms'):
-        found = re.match(r'([\d.]+) / ([\d.]+) / ([\d.]+) ms', text)
-        if found:
-            windows.append(tuple(float(v) for v in found.groups()))
+    windows = [w for w in map(DelayWindow.parse, diagnostics.values(name, 'sample_to_command_ms'))
+               if w is not None]
     if not windows:
         return math.nan, math.nan, math.nan
     return (statistics.median(w[0] for w in windows), max(w[1] for w in windows),
             max(w[2] for w in windows))
 
 
-def per_sample_rows(suites: list[Suite], diagnostics: Diagnostics, resources: dict) -> list:
-    """Rows of the per-sample table: each process's CPU per sample of its suite, and for the
-    controller and the relay the share of samples stepped on and the delays."""
-    def rate(name: str, key: str) -> float:
-        rates = diagnostics.floats(name, key)
-        return statistics.median(rates) if rates else math.nan
-
-    relay_rate = rate(f'{BASELINE_NS}/bare_relay: relay', 'control_rate_hz_achieved')
-    published = rate(f'{BASELINE_NS}/bare_publisher: bare', 'rate_hz_achieved')
-    cases = [(BASELINE_NS, published, {'bare relay': relay_rate / published},
-              {'bare relay': _delays_ms(diagnostics, f'{BASELINE_NS}/bare_relay: relay')})]
-    for suite in suites:
-        p = suite.prefix
-        samples_hz = _counter_rate(diagnostics, f'{p}/gripper_driver: driver',
-                                   'samples_published')
-        controller = f'{p}/gripper_controller: controller'
-        cases.append((p or '/', samples_hz,
-                      {'controller': rate(controller, 'control_rate_hz_achieved') / samples_hz},
-                      {'controller': _delays_ms(diagnostics, controller)}))
-    relay_us = resources[(BASELINE_NS, 'bare relay')]['cpu_percent'] * 1e4 / published
+def per_sample_rows(figures: list[dict], diagnostics: Diagnostics, resources: dict) -> list:
+    """Rows of the per-sample table: each process's CPU per sample of its suite (the suites'
+    ``suite_figures``), and for the controller and the relay the share of samples stepped on
+    and the delays."""
+    relay = f'{BASELINE_NS}/bare_relay: relay'
+    relay_hz = diagnostics.floats(relay, 'control_rate_hz_achieved')
+    published_hz = diagnostics.floats(f'{BASELINE_NS}/bare_publisher: bare', 'rate_hz_achieved')
+    published = statistics.median(published_hz) if published_hz else math.nan
+    baseline = {name: r for (ns, name), r in resources.items() if ns == BASELINE_NS}
+    cases = [(BASELINE_NS, published, baseline, 'bare relay',
+              (statistics.median(relay_hz) if relay_hz else math.nan) / published,
+              _delays_ms(diagnostics, relay))]
+    for f in figures:
+        samples_hz = f['driver_rate_hz']
+        cases.append((f['namespace'], samples_hz, f['resources'], 'controller',
+                      f['control_rate_hz_diag'] / samples_hz,
+                      _delays_ms(diagnostics, f'{f["namespace"].rstrip("/")}/gripper_controller: '
+                                              'controller')))
+    relay_us = baseline['bare relay']['cpu_percent'] * 1e4 / published
     rows = []
-    for ns, samples_hz, stepped, delays in cases:
-        for (where, name), r in resources.items():
-            if where != ns:
-                continue
+    for ns, samples_hz, processes, stepper, stepped, delays in cases:
+        for name, r in processes.items():
             cpu_us = r['cpu_percent'] * 1e4 / samples_hz
-            delay = [f'{v:.2f}' for v in delays[name]] if name in delays else ['', '', '']
+            mine = name == stepper
             rows.append([ns, name, f'{samples_hz:.1f}', f'{cpu_us:.0f}',
-                         f'{cpu_us / relay_us:.2f}',
-                         f'{100.0 * stepped[name]:.2f}' if name in stepped else '', *delay])
+                         f'{cpu_us / relay_us:.2f}', f'{100.0 * stepped:.2f}' if mine else '',
+                         *([f'{v:.2f}' for v in delays] if mine else ['', '', ''])])
     return rows
 
 

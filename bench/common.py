@@ -17,6 +17,7 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 if str(REPO / 'tests') not in sys.path:
     sys.path.insert(0, str(REPO / 'tests'))
 
+from gripper_common.rates import percentile  # noqa: E402
 from gripper_common.stamps import stamp_s  # noqa: E402
 from gripper_common.stop_signals import terminate_as_interrupt  # noqa: E402
 from gripper_common.transport import use_loopback_udp  # noqa: E402
@@ -75,15 +76,6 @@ class RecordingLauncher:
 
 
 # statistics --------------------------------------------------------------------------------
-def percentile(values, fraction: float) -> float:
-    """Nearest-rank percentile of a sequence (NaN when empty)."""
-    if not values:
-        return math.nan
-    ordered = sorted(values)
-    index = min(len(ordered) - 1, max(0, math.ceil(fraction * len(ordered)) - 1))
-    return ordered[index]
-
-
 def p50_p99_max(values) -> tuple[float, float, float]:
     if not values:
         return math.nan, math.nan, math.nan

@@ -18,10 +18,11 @@ Measured with a listening process: refused drivers that stayed on its graph for 
 before may not know its peers yet). A stop by signal ends it with 0.
 
 The executor is rclpy's C++ ``EventsExecutor`` (rclpy.experimental) unless the environment
-variable ``GRIPPER_EXECUTOR`` says ``single`` (rclpy's Python SingleThreadedExecutor). Measured
-with ``bench/bench_soak.py --baseline`` (README, Performance): the Python executor rebuilds
-its wait set for every callback, which cost about half of the controller's CPU at 500 Hz. A
-value other than those two ends the process at once with exit code 2, before rclpy starts.
+variable ``GRIPPER_EXECUTOR`` says ``single`` (rclpy's Python SingleThreadedExecutor).
+Measured with ``bench/bench_soak.py --baseline`` (README, Load and soak: per sample): the
+Python executor rebuilds its wait set for every callback, which cost about half of the
+controller's CPU at 500 Hz. A value other than those two ends the process at once with exit
+code 2, before rclpy starts.
 """
 from __future__ import annotations
 

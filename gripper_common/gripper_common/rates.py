@@ -6,6 +6,8 @@ since the previous tick and starts a new window.
 """
 from __future__ import annotations
 
+import math
+import re
 import time
 from collections.abc import Callable
 
@@ -31,9 +33,19 @@ class RateWindow:
         return rates
 
 
+def percentile(values, fraction: float) -> float:
+    """Nearest-rank percentile of a sequence (NaN when empty)."""
+    if not len(values):
+        return math.nan
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, max(0, math.ceil(fraction * len(ordered)) - 1))]
+
+
 class DelayWindow:
     """Delays (seconds) recorded since the last :meth:`summary`: what a node reports as a
     latency on /diagnostics, e.g. the controller's sample stamp -> command stamp."""
+
+    SUMMARY = re.compile(r'([\d.]+) / ([\d.]+) / ([\d.]+) ms over \d+')
 
     def __init__(self) -> None:
         self._delays_s: list[float] = []
@@ -43,9 +55,14 @@ class DelayWindow:
 
     def summary(self) -> str:
         """``'p50 / p99 / max ms over n'`` of the window now ending; a new window starts."""
-        delays, self._delays_s = sorted(self._delays_s), []
+        delays, self._delays_s = self._delays_s, []
         if not delays:
             return 'none recorded'
-        last = len(delays) - 1
-        p50, p99 = (delays[min(last, round(q * last))] * 1e3 for q in (0.5, 0.99))
-        return f'{p50:.2f} / {p99:.2f} / {delays[-1] * 1e3:.2f} ms over {len(delays)}'
+        p50, p99, worst = (percentile(delays, q) * 1e3 for q in (0.5, 0.99, 1.0))
+        return f'{p50:.2f} / {p99:.2f} / {worst:.2f} ms over {len(delays)}'
+
+    @classmethod
+    def parse(cls, text: str) -> tuple[float, float, float] | None:
+        """(p50, p99, max) in ms of a :meth:`summary` (None: nothing recorded)."""
+        found = cls.SUMMARY.fullmatch(text)
+        return tuple(float(v) for v in found.groups()) if found else None

@@ -396,10 +396,9 @@ class ControllerNode(Node):
         command.header.stamp = issued.to_msg()
         self.voltage_pub.publish(command)
         self._rates.count('steps')
-        if self._latest is not None:
-            self._sample_to_command.record(issued.nanoseconds * 1e-9 - self._latest.stamp_s)
         state = result.state
         if self._latest is not None:
+            self._sample_to_command.record(issued.nanoseconds * 1e-9 - self._latest.stamp_s)
             self._publish_joint_state(state, self._latest.stamp_s)
         if state.mode == Mode.FAULT:
             self._log_later_fault(state.detail)

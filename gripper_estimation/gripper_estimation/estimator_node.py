@@ -237,7 +237,7 @@ class EstimatorNode(Node):
         self._pending_config: ContactEstimatorConfig | None = None
         self._reconfigure_error = ''
         self._last_estimate: ContactEstimate | None = None
-        # the messages of every sample, filled in place (README, Performance)
+        # the messages of every sample, filled in place (README, Load and soak)
         self._estimate_out = empty_estimate()
         self._wrenches_out = [WrenchStamped(), WrenchStamped()]
         self._inputs = self._estimates = 0

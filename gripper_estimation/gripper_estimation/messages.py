@@ -73,7 +73,7 @@ def estimate_message(result: ContactResult, header: Header,
 
     ``into``: a ContactEstimate (with two fingers) to fill instead of a new one. A node that
     publishes one per sample keeps one: constructing it costs ~10x filling it (the generated
-    constructor and sequence setter check every element), measured in README, Performance.
+    constructor and sequence setter check every element), measured in README, Load and soak.
     """
     message = into if into is not None else empty_estimate()
     message.header.stamp = header.stamp

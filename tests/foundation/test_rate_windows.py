@@ -16,10 +16,13 @@ def test_rates_are_counts_over_the_window_and_the_window_restarts():
     assert window.rates_hz() == {'steps': 0.0, 'faults': 0.0}
 
 
-def test_delays_give_median_p99_and_max_then_restart():
+def test_delays_give_median_p99_and_max_then_restart_and_parse_back():
     window = DelayWindow()
     assert window.summary() == 'none recorded'
     for k in range(1, 101):           # 1 .. 100 ms
         window.record(k * 1e-3)
-    assert window.summary() == '51.00 / 99.00 / 100.00 ms over 100'
+    summary = window.summary()
+    assert summary == '50.00 / 99.00 / 100.00 ms over 100'   # nearest rank
+    assert DelayWindow.parse(summary) == (50.0, 99.0, 100.0)
     assert window.summary() == 'none recorded'
+    assert DelayWindow.parse('none recorded') is None
