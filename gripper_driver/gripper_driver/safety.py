@@ -75,6 +75,7 @@ class CommandGuard:
         self._applied_v = 0.0
         self._last_command_s: float | None = None
         self._last_update_s: float | None = None
+        self._lease_end_s: float | None = None   # when the board stops the voltage sent last
         self.timed_out = True
         self.gate = VoltageGate.NO_COMMAND_YET
         self.reason = coded(self.gate, 'no command yet')
@@ -111,12 +112,18 @@ class CommandGuard:
         self._target_v = 0.0
         self._applied_v = 0.0
         self._last_command_s = None
+        self._lease_end_s = None
         self.timed_out = True
 
     def update(self, now_s: float, opening_m: float | None, fault: bool) -> float:
         """The voltage to apply now, given the measured opening and the fault state."""
         previous_s = self._last_update_s if self._last_update_s is not None else \
             self._last_command_s
+        if self._lease_end_s is not None and now_s > self._lease_end_s:
+            # A late update: the board zeroed the motor when the lease sent with the last
+            # voltage ran out, so the slew starts again from zero, from then.
+            self._applied_v = 0.0
+            previous_s = max(previous_s, self._lease_end_s)
         dt = 0.0 if previous_s is None else max(0.0, now_s - previous_s)
         self._last_update_s = now_s
         if fault:
@@ -143,6 +150,7 @@ class CommandGuard:
         limit = self.config.max_voltage_v
         self._applied_v = min(max(self._applied_v, -limit), limit)
         self._gate(VoltageGate.OK, 'applying the latest command')
+        self._lease_end_s = self._last_command_s + self.config.command_timeout_s
         return self._applied_v
 
     def _gate(self, gate: VoltageGate, text: str) -> None:

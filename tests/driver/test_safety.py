@@ -44,6 +44,19 @@ def test_slew_rate_limits_the_change():
     assert g.update(0.004, 0.04, False) == pytest.approx(4.0)
 
 
+def test_the_slew_restarts_from_zero_where_the_board_let_the_lease_run_out():
+    """An update later than the lease it sent (a stalled driver): the board held 0 V from
+    the lease's end, so a fresh command ramps up from 0 V from then, not from the old
+    voltage (which would be a step on the motor)."""
+    g = guard(slew_rate_v_per_s=100.0, command_timeout_s=0.2)
+    g.update(0.0, 0.04, False)
+    g.command(-20.0, 0.0)
+    assert g.update(0.1, 0.04, False) == pytest.approx(-10.0)    # lease until 0.2 s
+    g.command(-20.0, 0.25)                                        # the board is at 0 V
+    assert g.update(0.3, 0.04, False) == pytest.approx(-10.0)    # 0.1 s of slew from 0.2 s
+    assert g.update(0.35, 0.04, False) == pytest.approx(-15.0)   # in time: slew goes on
+
+
 def test_watchdog_zeroes_at_once_after_the_timeout():
     g = guard(command_timeout_s=0.1)
     g.command(10.0, 0.0)
