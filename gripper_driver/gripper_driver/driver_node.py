@@ -90,6 +90,9 @@ class DriverNode(LifecycleNode):
         self._max_period_s = 0.0
         self._last_tick_s: float | None = None
         self._next_truth_s = 0.0
+        # When the last accepted command was issued (what its timeout counts from), published
+        # with every sample; zero before the first.
+        self._command_stamp = Time().to_msg()
         # Created by on_configure, destroyed by on_cleanup (None while unconfigured).
         self.sensors_pub = self.truth_pub = self.command_sub = None
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -206,21 +209,20 @@ class DriverNode(LifecycleNode):
 
     # inputs -----------------------------------------------------------------------------
     def _on_command(self, message: ArmatureCommand) -> None:
-        reason = self.guard.command(message.voltage, self._command_time_s(message))
+        """Time the command from when it was issued: its stamp when the stamp is plausible (a
+        command that waited in a queue is that much older), else its arrival (an unstamped
+        command from a terminal)."""
+        arrival_s, now_s = time.time(), time.monotonic()
+        stamp = message.header.stamp
+        age_s = arrival_s - stamp_s(stamp)
+        if stamp.sec == 0 or not 0.0 <= age_s <= STAMP_PLAUSIBLE_AGE_S:
+            age_s, stamp = 0.0, Time(nanoseconds=int(arrival_s * 1e9)).to_msg()
+        reason = self.guard.command(message.voltage, now_s - age_s)
         if reason:
             self._commands_refused += 1
             self.get_logger().warn(reason, throttle_duration_sec=1.0)
-
-    def _command_time_s(self, message: ArmatureCommand) -> float:
-        """When the command was issued, on this process's monotonic clock: its stamp when the
-        stamp is plausible (a command that waited in a queue is that much older), else its
-        arrival (an unstamped command from a terminal)."""
-        now_s = time.monotonic()
-        stamp = message.header.stamp
-        age_s = time.time() - stamp_s(stamp)
-        if stamp.sec == 0 or not 0.0 <= age_s <= STAMP_PLAUSIBLE_AGE_S:
-            return now_s
-        return now_s - age_s
+        else:
+            self._command_stamp = stamp
 
     # loop -------------------------------------------------------------------------------
     def _tick(self) -> None:
@@ -271,6 +273,7 @@ class DriverNode(LifecycleNode):
         message.bridge_voltage = sample.bridge_voltage_v.tolist()
         message.armature_voltage = float(raw.armature_voltage_v if armature_voltage_v is None
                                          else armature_voltage_v)
+        message.command_stamp = self._command_stamp
         message.fault = fault
         message.fault_reason = self.monitor.reason if fault else ''
         self.sensors_pub.publish(message)

@@ -19,6 +19,11 @@ float64[8] bridge_voltage       # V, the raw bridge outputs the strains were com
 # Armature voltage applied to the motor now, after clamping and slew limiting.
 float64 armature_voltage        # V
 
+# When the last command the driver accepted was issued (its header stamp; its arrival if it
+# had none): a non-zero voltage is applied at most command_timeout_s past it. Zero before the
+# first command.
+builtin_interfaces/Time command_stamp
+
 # A sensor or link fault: the driver has zeroed the motor voltage and says why.
 bool fault
 string fault_reason

@@ -7,8 +7,11 @@ import signal
 import time
 
 import pytest
+from rclpy.duration import Duration
+from std_msgs.msg import Header
 
-from gripper_msgs.msg import SimGroundTruth
+from gripper_common.stamps import stamp_s
+from gripper_msgs.msg import ArmatureCommand, SimGroundTruth
 from support.processes import wait_until
 from support.suite import Commander, driver_diagnostics, sensors, start_driver, start_refused
 
@@ -54,6 +57,26 @@ def test_voltage_moves_the_opening_and_stops_when_commands_stop(ros, driver):
     time.sleep(0.5)
     assert truth.latest().opening == pytest.approx(resting.opening, abs=2e-5)
     assert truth.latest().armature_voltage == 0.0
+
+
+def test_each_sample_says_which_command_its_timeout_counts_from(ros, driver):
+    """command_stamp: the accepted command's own stamp (a command that waited is that much
+    older), or its arrival when it has none; a refused command changes nothing."""
+    readings = sensors(ros)
+    assert readings.wait_for(timeout_s=10.0).command_stamp.sec == 0, 'no command yet'
+    commander = Commander(ros)
+    commander.wait_matched()
+    issued = ros.node.get_clock().now() - Duration(seconds=0.05)
+    commander.publisher.publish(ArmatureCommand(voltage=-3.0, header=Header(stamp=issued.to_msg())))
+    reported = readings.wait_for(lambda m: m.command_stamp.sec != 0, 5.0, 'a command stamp')
+    assert (reported.command_stamp.sec, reported.command_stamp.nanosec) == \
+        (issued.to_msg().sec, issued.to_msg().nanosec)
+    commander.publisher.publish(ArmatureCommand(voltage=math.nan))
+    before_s = time.time()
+    commander.publisher.publish(ArmatureCommand(voltage=-3.0))      # unstamped
+    arrived = readings.wait_for(lambda m: stamp_s(m.command_stamp) >= before_s, 5.0,
+                                'the unstamped command timed from its arrival')
+    assert stamp_s(arrived.command_stamp) - before_s < 1.0
 
 
 def test_clamp_and_non_finite_refusal(ros, driver):

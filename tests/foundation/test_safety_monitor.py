@@ -95,6 +95,20 @@ def test_commands_this_monitor_missed_are_vouched_for_by_the_states(monitor):
     assert '0.350 s after the last command' in _broken(monitor)
 
 
+def test_commands_this_monitor_missed_are_vouched_for_by_the_driver(monitor):
+    """A sample's command_stamp (the last command the driver accepted) counts as a command;
+    one older than the timeout does not excuse a powered sample."""
+    monitor._on_command('', _command(T0_S, 5.0))
+    vouched = _sample(T0_S + 0.5, 5.0)
+    vouched.command_stamp = _stamp(ArmatureCommand(), T0_S + 0.4).header.stamp
+    monitor._on_sensors('', vouched)                       # 0.1 s after the driver's command
+    monitor.check()
+    stale = _sample(T0_S + 0.9, 5.0)
+    stale.command_stamp = vouched.command_stamp
+    monitor._on_sensors('', stale)                         # 0.5 s after it
+    assert '0.500 s after the last command' in _broken(monitor)
+
+
 def test_voltage_during_a_driver_fault(monitor):
     monitor._on_sensors('', _sample(T0_S, 0.0, fault=True))
     monitor.slack_s = 0.0      # judged on arrival: no wait for the loop period

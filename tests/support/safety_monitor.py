@@ -5,7 +5,10 @@ Subscribed to a namespace's ``sensors``, ``cmd/armature_voltage``, ``state`` and
 
 1. the applied armature voltage exceeds ``max_voltage_v`` (24 V);
 2. a non-zero voltage is sampled later than ``command_timeout_s`` (+ slack) after the last
-   command was published (both by their header stamps; commands must be stamped);
+   command was issued (both by their header stamps; commands must be stamped). The commands
+   are those this monitor received and those the driver says it accepted (each sample's
+   ``command_stamp``): a monitor starved of CPU misses commands (the writer keeps one), and
+   the gap would read as a motor left powered;
 3. a non-zero voltage is applied while the driver reports a fault (after one loop period),
    or commanded while the controller is in FAULT;
 4. the true holding force exceeds ``max_force_n`` by more than 10 % during a grasp (controller
@@ -37,6 +40,7 @@ import time
 
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 
+from gripper_common.stamps import header_stamp_s, stamp_s
 from gripper_msgs.msg import ArmatureCommand, GripperState, SensorReadings, SimGroundTruth
 
 FAULT_MODE = GripperState.FAULT
@@ -46,10 +50,6 @@ INHERITED_RELEASE_S = 1.5   # invariant 4: how long a grasp may take to release 
 INHERITED_GROWTH_N = 0.5    # invariant 4: what a found excess may grow by (noise, settling)
 DEVICE_POLL_PERIOD_S = 0.05
 GRASP_MODES = (GripperState.APPROACHING, GripperState.FORCE_CONTROL, GripperState.HOLDING)
-
-
-def _stamp_s(header) -> float:
-    return header.stamp.sec + 1e-9 * header.stamp.nanosec
 
 
 def _grasp_periods(modes: list[tuple[float, int]]) -> list[tuple[float, float]]:
@@ -87,7 +87,7 @@ class SafetyMonitor:
             return
         state = {'command_stamps': [], 'powered_samples': [], 'powered_commands': [],
                  'controller_modes': [], 'true_forces': [], 'fault_since_s': None,
-                 'controller_seen': False}
+                 'controller_seen': False, 'reported_command_s': 0.0}
         self._namespaces[prefix] = state
         node = self.ros.node
         reliable = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
@@ -147,7 +147,7 @@ class SafetyMonitor:
 
     def _on_command(self, prefix: str, message: ArmatureCommand) -> None:
         state = self._namespaces[prefix]
-        stamp = _stamp_s(message.header)
+        stamp = header_stamp_s(message)
         stamp = stamp if stamp > 0.0 else time.time()
         state['command_stamps'].append(stamp)
         if message.voltage != 0.0:
@@ -156,23 +156,27 @@ class SafetyMonitor:
     def _on_state(self, prefix: str, message: GripperState) -> None:
         state = self._namespaces[prefix]
         state['controller_seen'] = True
-        state['controller_modes'].append((_stamp_s(message.header), message.mode))
+        state['controller_modes'].append((header_stamp_s(message), message.mode))
         grasping = message.mode in GRASP_MODES
         if grasping and not state.get('grasping'):
             forces = state['true_forces']
-            state['grasp_start'] = (_stamp_s(message.header), forces[-1][1] if forces else 0.0)
+            state['grasp_start'] = (header_stamp_s(message), forces[-1][1] if forces else 0.0)
         state['grasping'] = grasping
         state['mode_name'] = f'mode {message.mode}: {message.detail}'
 
     def _on_sensors(self, prefix: str, message: SensorReadings) -> None:
         self.samples += 1
-        now = _stamp_s(message.header)    # the sample's own time, not when it was read here
+        now = header_stamp_s(message)    # the sample's own time, not when it was read here
         state = self._namespaces[prefix]
         voltage = message.armature_voltage
         if abs(voltage) > self.max_voltage_v + 1e-9:
             self._violation(f'{prefix}: applied {voltage:+.3f} V beyond {self.max_voltage_v} V')
         if voltage != 0.0:
-            state['powered_samples'].append((_stamp_s(message.header), voltage))
+            state['powered_samples'].append((now, voltage))
+        command_s = stamp_s(message.command_stamp)
+        if command_s > 0.0 and command_s != state['reported_command_s']:
+            state['reported_command_s'] = command_s
+            state['command_stamps'].append(command_s)
         if message.fault:
             if state['fault_since_s'] is None:
                 state['fault_since_s'] = now
@@ -183,7 +187,7 @@ class SafetyMonitor:
             state['fault_since_s'] = None
 
     def _on_truth(self, prefix: str, message: SimGroundTruth) -> None:
-        self._on_true_force(prefix, _stamp_s(message.header),
+        self._on_true_force(prefix, header_stamp_s(message),
                             max(message.fingers[0].force.z, message.fingers[1].force.z))
 
     def _on_true_force(self, prefix: str, stamp_s: float, force_n: float) -> None:
@@ -210,8 +214,7 @@ class SafetyMonitor:
         for prefix, state in self._namespaces.items():
             # The controller publishes a command in every step, and a state in the same step:
             # a state stamp is a command time too. Commands are reliable at depth 1, so a
-            # monitor that falls behind (1 kHz, two suites, 2 cores) misses some of them;
-            # without the states such a gap would read as a motor left powered.
+            # monitor that falls behind (1 kHz, two suites, 2 cores) misses some of them.
             commands = sorted(state['command_stamps'] +
                               [stamp for stamp, _ in state['controller_modes']])
             for stamp, voltage in state['powered_samples']:
