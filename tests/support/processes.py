@@ -43,6 +43,7 @@ class ManagedProcess:
         self.process = subprocess.Popen(
             argv, stdout=self._log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
             env={**os.environ, **(env or {})}, start_new_session=True)
+        self._interrupted = False
         ManagedProcess.started.append(self)
 
     @property
@@ -67,13 +68,19 @@ class ManagedProcess:
         except subprocess.TimeoutExpired:
             return None
 
+    def interrupt(self) -> None:
+        """SIGINT, once: a second one could land in the node's teardown, after its stop
+        handler is gone."""
+        if self.alive() and not self._interrupted:
+            self._interrupted = True
+            self.process.send_signal(signal.SIGINT)
+
     def stop(self, timeout_s: float = 10.0) -> int:
         """SIGINT, wait, then SIGKILL the whole process group; return the exit code."""
-        if self.alive():
-            self.process.send_signal(signal.SIGINT)
-            if self.wait(timeout_s) is None:
-                os.killpg(self.process.pid, signal.SIGKILL)
-                self.process.wait(timeout=timeout_s)
+        self.interrupt()
+        if self.wait(timeout_s) is None:
+            os.killpg(self.process.pid, signal.SIGKILL)
+            self.process.wait(timeout=timeout_s)
         self._log.close()
         return self.process.returncode
 
@@ -87,7 +94,7 @@ class Launcher:
     """``launch(name, *args, label=..., env=..., script=False)`` -> a started ManagedProcess:
     the tests' ``launch`` fixture and the benchmarks' process starter. ``script=True``: ``name``
     is a Python file run with the venv's interpreter. Log names are unique in ``log_dir``;
-    :meth:`stop_all` stops everything started, newest first."""
+    :meth:`stop_all` stops everything started, all at once."""
 
     def __init__(self, log_dir: pathlib.Path | None = None) -> None:
         self.log_dir = log_dir or pathlib.Path(tempfile.mkdtemp(prefix='gripper-run-'))
@@ -104,6 +111,9 @@ class Launcher:
         return process
 
     def stop_all(self) -> None:
+        """Interrupt every process at once (their teardowns overlap), then wait for each."""
+        for process in reversed(self.processes):
+            process.interrupt()
         for process in reversed(self.processes):
             process.stop()
         self.processes.clear()

@@ -20,7 +20,7 @@ from gripper_msgs.msg import GripperState
 from gripper_msgs.srv import SetForce, SetOpening
 
 from .processes import wait_until
-from .suite import VirtualDevice, sensors, start_driver, wait_publishing
+from .suite import Starting, VirtualDevice, launch_driver, ready_all, sensors, wait_publishing
 
 MODES = {v: k for k, v in vars(GripperState).items() if k.isupper() and isinstance(v, int)}
 # The default 'centred' 3 cm bolted object, fingers 2 mm from it.
@@ -34,32 +34,48 @@ START_M = 0.036        # where each fault test starts: 6 mm clear of the 3 cm ob
 def start_serial_suite(ros, launch, device: VirtualDevice, *driver_params: str,
                        namespace: str = '', estimator: bool = True,
                        controller: bool = True) -> dict:
-    """Driver (serial, on ``device``), estimator and controller; wait for the services."""
-    processes = {'driver': start_driver(ros, launch, *SERIAL_DRIVER_PARAMS,
-                                        f'serial.port:={device.link}', *driver_params,
-                                        namespace=namespace)}
+    """Driver (serial, on ``device``), estimator and controller, launched together; wait for
+    the driver's samples and the others' services."""
+    startings = {'driver': launch_serial_driver(ros, launch, device, *driver_params,
+                                                namespace=namespace)}
     if estimator:
-        processes['estimator'] = start_estimator(ros, launch, namespace)
+        startings['estimator'] = launch_estimator(ros, launch, namespace)
     if controller:
-        processes['controller'] = start_controller(ros, launch, namespace)
-    return processes
+        startings['controller'] = launch_controller(ros, launch, namespace)
+    return ready_all(startings)
+
+
+def launch_serial_driver(ros, launch, device: VirtualDevice, *driver_params: str,
+                         namespace: str = '', label: str = 'driver') -> Starting:
+    return launch_driver(ros, launch, *SERIAL_DRIVER_PARAMS, f'serial.port:={device.link}',
+                         *driver_params, namespace=namespace, label=label)
+
+
+def launch_estimator(ros, launch, namespace: str = '', label: str = 'estimator') -> Starting:
+    ns_args = ['-r', f'__ns:={namespace}'] if namespace else []
+    process = launch('estimator', '--ros-args', *ns_args, label=label)
+    return Starting(process, lambda: ros.wait_ready(
+        process, services=[f'{namespace.rstrip("/")}/tare']))
 
 
 def start_estimator(ros, launch, namespace: str = '', label: str = 'estimator'):
-    ns_args = ['-r', f'__ns:={namespace}'] if namespace else []
-    process = launch('estimator', '--ros-args', *ns_args, label=label)
-    ros.wait_ready(process, services=[f'{namespace.rstrip("/")}/tare'])
-    return process
+    return launch_estimator(ros, launch, namespace, label).started()
 
 
-def start_controller(ros, launch, namespace: str = '', label: str = 'controller'):
+def launch_controller(ros, launch, namespace: str = '', label: str = 'controller') -> Starting:
     ns_args = ['-r', f'__ns:={namespace}'] if namespace else []
     process = launch('controller', '--ros-args', *ns_args, label=label)
     prefix = namespace.rstrip('/')
-    ros.wait_ready(process, services=[f'{prefix}/set_opening', f'{prefix}/set_force',
-                                      f'{prefix}/stop'])
-    wait_publishing(ros, process, GripperState, f'{prefix}/state')
-    return process
+
+    def ready() -> None:
+        ros.wait_ready(process, services=[f'{prefix}/set_opening', f'{prefix}/set_force',
+                                          f'{prefix}/stop'])
+        wait_publishing(ros, process, GripperState, f'{prefix}/state')
+    return Starting(process, ready)
+
+
+def start_controller(ros, launch, namespace: str = '', label: str = 'controller'):
+    return launch_controller(ros, launch, namespace, label).started()
 
 
 class DiagnosticsWatch:
@@ -258,9 +274,7 @@ class Rig:
         """Start the ``driver``, ``controller`` or ``estimator`` again (after a kill)."""
         ros = self.gripper.ros
         if name == 'driver':
-            self.processes[name] = start_driver(ros, self.launch, *SERIAL_DRIVER_PARAMS,
-                                                f'serial.port:={self.device.link}',
-                                                label='driver')
+            self.processes[name] = launch_serial_driver(ros, self.launch, self.device).started()
         else:
             starter = {'controller': start_controller, 'estimator': start_estimator}[name]
             self.processes[name] = starter(ros, self.launch, label=name)

@@ -6,17 +6,39 @@ import socket
 import tempfile
 import threading
 import time
+from collections.abc import Callable
+from dataclasses import dataclass
 
 from diagnostic_msgs.msg import DiagnosticArray
 
 from gripper_common.qos import COMMAND_QOS
 from gripper_msgs.msg import ArmatureCommand, SensorReadings
 
-from .processes import wait_until
+from .processes import ManagedProcess, wait_until
 
 
-def start_driver(ros, launch, *params: str, namespace: str = '', label: str = 'driver'):
-    """Start ``driver`` with ``name:=value`` parameters; wait until it publishes sensors."""
+@dataclass
+class Starting:
+    """A process launched, and ``ready()``: wait until it serves. Processes of a suite are
+    launched together and waited for in turn, so that one's start-up (imports, DDS discovery)
+    overlaps the others'."""
+
+    process: ManagedProcess
+    ready: Callable[[], None]
+
+    def started(self) -> ManagedProcess:
+        self.ready()
+        return self.process
+
+
+def ready_all(startings: dict[str, Starting]) -> dict[str, ManagedProcess]:
+    """Wait for each of ``startings`` (launched already); their processes by name."""
+    return {name: starting.started() for name, starting in startings.items()}
+
+
+def launch_driver(ros, launch, *params: str, namespace: str = '',
+                  label: str = 'driver') -> Starting:
+    """Launch ``driver`` with ``name:=value`` parameters; ready once it publishes sensors."""
     args = ['--ros-args']
     if namespace:
         args += ['-r', f'__ns:={namespace}']
@@ -24,9 +46,16 @@ def start_driver(ros, launch, *params: str, namespace: str = '', label: str = 'd
         args += ['-p', param]
     process = launch('driver', *args, label=label)
     prefix = namespace.rstrip('/') if namespace else ''
-    ros.wait_ready(process, nodes=[f'{prefix}/gripper_driver'], topics=[f'{prefix}/sensors'])
-    wait_publishing(ros, process, SensorReadings, f'{prefix}/sensors')
-    return process
+
+    def ready() -> None:
+        ros.wait_ready(process, nodes=[f'{prefix}/gripper_driver'], topics=[f'{prefix}/sensors'])
+        wait_publishing(ros, process, SensorReadings, f'{prefix}/sensors')
+    return Starting(process, ready)
+
+
+def start_driver(ros, launch, *params: str, namespace: str = '', label: str = 'driver'):
+    """Start ``driver`` with ``name:=value`` parameters; wait until it publishes sensors."""
+    return launch_driver(ros, launch, *params, namespace=namespace, label=label).started()
 
 
 def start_refused(launch, executable: str, *params: str, timeout_s: float = 20.0):
@@ -63,16 +92,17 @@ def wait_publishing(ros, process, message_type, topic: str, timeout_s: float = 3
 
 def start_suite(ros, launch, *driver_params: str, namespace: str = '',
                 controller_params: tuple[str, ...] = (), estimator: bool = True):
-    """Driver (with ``driver_params``), controller and estimator as processes; wait for the
-    controller's services."""
-    start_driver(ros, launch, *driver_params, namespace=namespace)
+    """Driver (with ``driver_params``), controller and estimator as processes, launched
+    together; wait for the driver's samples and the controller's services."""
     prefix = namespace.rstrip('/') if namespace else ''
     ns_args = ['-r', f'__ns:={namespace}'] if namespace else []
+    driver = launch_driver(ros, launch, *driver_params, namespace=namespace)
     processes = {}
     if estimator:
         processes['estimator'] = launch('estimator', '--ros-args', *ns_args, label='estimator')
     args = ['--ros-args', *ns_args] + [a for p in controller_params for a in ('-p', p)]
     processes['controller'] = launch('controller', *args, label='controller')
+    driver.ready()
     ros.wait_ready(processes['controller'], services=[f'{prefix}/set_opening',
                                                       f'{prefix}/set_force', f'{prefix}/stop'])
     return processes
