@@ -129,23 +129,24 @@ def test_unexplained_readings_flagged(sections, rng):
     assert abs(estimator.diagnostics().force_z_mismatch_n) > 3.0
 
 
-def _hold_with_drift(config, sections, mismatch_strain: float, hold_s: float):
+def _hold_with_drift(config, sections, mismatch_strain: float, hold_s: float,
+                     rate_hz: float = 50.0):
     """Free and open for 2 s (the start-up zero), then a 10 N grasp held ``hold_s`` while
-    gauges 2 and 6 drift apart to ``mismatch_strain`` (the two eq. 4.45 disagree), at 50 Hz
-    with a twentieth of the configured noise (none would read as stuck gauges); the last
-    estimate."""
+    gauges 2 and 6 drift apart to ``mismatch_strain`` (the two eq. 4.45 disagree), at
+    ``rate_hz`` with a twentieth of the configured noise (none would read as stuck gauges);
+    the last estimate."""
     estimator = ContactEstimator(config)
     rng = np.random.default_rng(3)
     for k in range(100):
         estimator.update(0.02 * k, rng.normal(0.0, 0.01e-6, 8), 0.065)
     held = strains(sections)
-    count = int(hold_s * 50)
+    count = int(hold_s * rate_hz)
     result = None
     for k in range(count + 1):
         drift = np.zeros(8)
         drift[[1, 5]] = 0.5 * mismatch_strain * k / count * np.array([1.0, -1.0])
-        result = estimator.update(2.0 + 0.02 * k, held + drift + rng.normal(0.0, 0.01e-6, 8),
-                                  0.03)
+        result = estimator.update(2.0 + k / rate_hz,
+                                  held + drift + rng.normal(0.0, 0.01e-6, 8), 0.03)
     return result
 
 
@@ -154,7 +155,8 @@ def test_zero_drift_during_a_long_hold_is_not_a_fault(sections):
     over a 10 min hold is the drift of 0.02 uE/sqrt(s) (the default), not a model failure;
     the same mismatch one second into a grasp is."""
     for config in (ContactEstimatorConfig(), ContactEstimatorConfig(strain_drift_per_sqrt_s=0.0)):
-        long_hold = _hold_with_drift(config, sections, 1e-6, 600.0)
+        # 5 Hz: the drift allowance grows with the hold's time, not its number of samples
+        long_hold = _hold_with_drift(config, sections, 1e-6, 600.0, rate_hz=5.0)
         assert long_hold.holding_force_n == pytest.approx(10.0, abs=1.0)
         if config.strain_drift_per_sqrt_s > 0.0:
             assert long_hold.valid, long_hold.invalid_reason
