@@ -36,7 +36,9 @@ def pytest_runtest_makereport(item: pytest.Item, call):
     outcome = yield
     report = outcome.get_result()
     if report.failed:
-        for process in getattr(item, 'gripper_processes', []):
+        processes = [process for node in item.listchain()
+                     for process in getattr(node, 'gripper_processes', [])]
+        for process in processes:
             report.sections.append((f'log of {process.name} ({process.argv[0]})', process.log()))
         from support.ros_client import RosClient
         for client in RosClient.live:
@@ -90,6 +92,16 @@ def safety_monitor(request: pytest.FixtureRequest):
 def launch(request: pytest.FixtureRequest, tmp_path: pathlib.Path):
     """Start an installed executable: ``launch('driver', '--ros-args', ...)`` -> ManagedProcess."""
     launcher = Launcher(tmp_path)
+    request.node.gripper_processes = launcher.processes
+    yield launcher
+    launcher.stop_all()
+
+
+@pytest.fixture(scope='class')
+def class_launch(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory):
+    """``launch`` for the processes a test class shares: a suite its tests only ask things
+    of (refusals that must change nothing, which each test checks), stopped after the class."""
+    launcher = Launcher(tmp_path_factory.mktemp(request.node.name))
     request.node.gripper_processes = launcher.processes
     yield launcher
     launcher.stop_all()

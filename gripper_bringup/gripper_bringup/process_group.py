@@ -1,10 +1,9 @@
 """Bring the suite up as supervised processes (``gripper up``). ROS-free.
 
 Each node runs as its own process (real DDS between them). A process that dies is reported
-and restarted after a back-off; Ctrl-C (SIGINT) or SIGTERM stops all of them, one after the
-other in the reverse order of their start (SIGINT, SIGKILL after a timeout): the controller
-stops commanding before the driver stops, and the driver commands 0 V to a device that is
-still there to receive it.
+and restarted after a back-off; Ctrl-C (SIGINT) or SIGTERM stops the nodes together (SIGINT,
+SIGKILL after a timeout), then what serves them (``stop_last``: the virtual device), so the
+driver commands 0 V to a device that is still there to receive it.
 """
 from __future__ import annotations
 
@@ -31,6 +30,7 @@ class ProcessSpec:
     name: str
     argv: list[str]
     ready_file: str | None = None   # wait for this path to exist before starting the next
+    stop_last: bool = False          # serves the others: stopped once they have stopped
 
 
 @dataclass
@@ -65,7 +65,7 @@ def suite_processes(options: SuiteOptions, workdir: str) -> list[ProcessSpec]:
         if options.rate_hz:
             device_args += ['--rate-hz', str(options.rate_hz)]
         specs.append(ProcessSpec('virtual_device', [_bin('virtual_device'), *device_args],
-                                 ready_file=link))
+                                 ready_file=link, stop_last=True))
         driver_params += ['backend:=serial', f'serial.port:={link}']
     elif options.backend == 'serial':
         if not options.port:
@@ -131,18 +131,26 @@ class ProcessGroup:
                 self._start(spec)
 
     def stop_all(self) -> None:
-        for name, process in reversed(list(self.processes.items())):
-            if process.poll() is None:
-                process.send_signal(signal.SIGINT)
-            try:
-                code = process.wait(timeout=STOP_TIMEOUT_S)
-            except subprocess.TimeoutExpired:
-                self.log(f'[gripper up] {name} did not stop on SIGINT; killing it')
-                os.killpg(process.pid, signal.SIGKILL)
-                code = process.wait(timeout=5.0)
-            if code != 0:
-                self.log(f'[gripper up] {name} stopped with exit code {code}')
+        last = {spec.name for spec in self.specs if spec.stop_last}
+        for wave in ([n for n in self.processes if n not in last],
+                     [n for n in self.processes if n in last]):
+            for name in wave:
+                if self.processes[name].poll() is None:
+                    self.processes[name].send_signal(signal.SIGINT)
+            for name in wave:
+                self._wait_stopped(name)
         self.log('[gripper up] all processes stopped')
+
+    def _wait_stopped(self, name: str) -> None:
+        process = self.processes[name]
+        try:
+            code = process.wait(timeout=STOP_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            self.log(f'[gripper up] {name} did not stop on SIGINT; killing it')
+            os.killpg(process.pid, signal.SIGKILL)
+            code = process.wait(timeout=5.0)
+        if code != 0:
+            self.log(f'[gripper up] {name} stopped with exit code {code}')
 
 
 def run_suite(options: SuiteOptions, log=print) -> int:

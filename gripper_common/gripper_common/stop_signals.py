@@ -12,9 +12,17 @@ The suite calls ``rclpy.init(..., signal_handler_options=SignalHandlerOptions.NO
 :class:`StopSignals` instead: a signal only sets an event, the spin loop checks it between
 callbacks, and the teardown runs in order on a live context (the driver zeroes the motor
 before it closes the port, the recorder finishes its file); the context is shut down last.
+
+A node's imports take a second or more on a loaded machine (scipy, rclpy, the messages); a
+signal in that time used to raise KeyboardInterrupt out of an import, a traceback and exit
+code -2 (``gripper up`` stopped a second after it started). The executables' entry points
+(each package's ``__main__``) call :func:`run_held`: the stop signals are blocked from the
+first line, so one that comes is kept pending, and :class:`StopSignals` unblocks them once its
+handlers are in place; the held signal is then a stop request like any other.
 """
 from __future__ import annotations
 
+import importlib
 import signal
 import threading
 
@@ -37,6 +45,7 @@ class StopSignals:
     def __enter__(self) -> StopSignals:
         for sig in self.signals:
             self._previous[sig] = signal.signal(sig, self._on_signal)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, self.signals)   # a held one lands now
         return self
 
     def __exit__(self, *exc) -> None:
@@ -58,3 +67,10 @@ def terminate_as_interrupt():
     one blocking job and cleans up in ``finally`` (a benchmark, the demo, a ``gripper``
     command) rather than a spin loop to stop; returns the previous handler."""
     return signal.signal(signal.SIGTERM, signal.default_int_handler)
+
+
+def run_held(module: str):
+    """An executable's entry: block the stop signals (held, not lost), import ``module`` and
+    return what its ``main()`` returns; its :class:`StopSignals` takes a held signal."""
+    signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+    return importlib.import_module(module).main()

@@ -59,3 +59,27 @@ def test_an_unknown_executor_is_refused_at_start_up(launch, executable):
     assert process.wait(30.0) == 2, process.log()
     log = process.log()
     assert "GRIPPER_EXECUTOR='evnets'" in log and "'events', 'single'" in log, log
+
+
+def _blocked_signals(pid: int) -> int:
+    """The signal mask of ``pid`` (/proc/PID/status SigBlk), 0 once it is gone."""
+    try:
+        with open(f'/proc/{pid}/status') as status:
+            return next(int(line.split()[1], 16) for line in status
+                        if line.startswith('SigBlk:'))
+    except (OSError, StopIteration):
+        return 0
+
+
+@pytest.mark.parametrize('executable', ['driver', 'controller', 'estimator'])
+def test_a_stop_during_the_imports_is_a_clean_stop(launch, executable):
+    """SIGINT while the node still imports (its entry holds the signal from its first line,
+    gripper_common.stop_signals.run_held): exit 0 without a traceback, not a
+    KeyboardInterrupt out of an import."""
+    process = launch(executable)
+    sigint_bit = 1 << (signal.SIGINT - 1)
+    wait_until(lambda: _blocked_signals(process.pid) & sigint_bit or not process.alive(), 10.0,
+               f'{executable} holding SIGINT')
+    process.send(signal.SIGINT)
+    assert process.wait(30.0) == 0, process.log()
+    assert 'Traceback' not in process.log(), process.log()

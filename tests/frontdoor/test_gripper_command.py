@@ -8,23 +8,27 @@ import subprocess
 import sys
 
 import pytest
+from rclpy.qos import qos_profile_sensor_data
 
 from gripper_control.modes import Refusal
 from gripper_estimation.tare import TareEvidence
-from gripper_msgs.msg import GripperState
+from gripper_msgs.msg import GripperState, SensorReadings
 from support.processes import executable, wait_until
 
 pytestmark = pytest.mark.system
 NAMESPACE = '/cli_test'
 
 
-def gripper(*args: str, timeout_s: float = 40.0) -> subprocess.CompletedProcess:
-    return subprocess.run([executable('gripper'), '--namespace', NAMESPACE, '--timeout', '8',
-                           *args], capture_output=True, text=True, timeout=timeout_s)
+def gripper(*args: str, timeout_s: float = 40.0, wait_s: float = 8.0) \
+        -> subprocess.CompletedProcess:
+    """``gripper --timeout wait_s ...`` in NAMESPACE."""
+    return subprocess.run([executable('gripper'), '--namespace', NAMESPACE, '--timeout',
+                           str(wait_s), *args], capture_output=True, text=True,
+                          timeout=timeout_s)
 
 
 def test_no_suite_running_is_a_clear_error_not_a_hang():
-    result = gripper('set-opening', '0.03')
+    result = gripper('set-opening', '0.03', wait_s=2.0)
     assert result.returncode == 3
     assert 'is the suite running' in result.stderr
 
@@ -121,24 +125,24 @@ def test_record_and_replay(suite, tmp_path):
 
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
-def test_a_signal_stops_every_process_cleanly(tmp_path, sig):
+def test_a_signal_stops_every_process_cleanly(ros, tmp_path, sig):
     """Ctrl-C or `kill -TERM` on `gripper up` (the virtual device, the serial driver, the
     estimator, the controller): every process stops, none with a traceback or an error code."""
     from support.processes import ManagedProcess
     namespace = f'/cli_stop_{sig.name.lower()}'
     process = ManagedProcess(f'gripper-up-{sig.name}', [executable('gripper'), '--namespace',
                                                        namespace, 'up'], log_dir=tmp_path)
+    # The driver at work on the device, and the controller stepping on its samples.
+    sensors = ros.subscribe(SensorReadings, f'{namespace}/sensors', qos_profile_sensor_data)
+    states = ros.subscribe(GripperState, f'{namespace}/state', 10)
 
-    def echo(topic: str) -> bool:
+    def publishing() -> bool:
         if not process.alive():
             raise AssertionError(f'gripper up exited with {process.process.returncode}:\n'
                                  + process.log())
-        return subprocess.run([executable('gripper'), '--namespace', namespace, '--timeout',
-                               '10', 'echo', topic, '--count', '1'], capture_output=True,
-                              timeout=60).returncode == 0
+        return sensors.count > 0 and states.count > 0
     try:
-        # The driver at work on the device, and the controller stepping on its samples.
-        wait_until(lambda: echo('sensors') and echo('state'), 90.0,
+        wait_until(publishing, 90.0,
                    f'gripper up publishing {namespace}/sensors and {namespace}/state')
         process.send(sig)
         code = process.wait(60.0)

@@ -11,13 +11,14 @@ import time
 import pytest
 from sensor_msgs.msg import JointState
 
+from gripper_common.stamps import header_stamp_s
 from gripper_control.controller_node import OPENING_JOINT_NAME
 from gripper_control.modes import Refusal, refusal_code
 from gripper_msgs.action import GripperCommand
 from gripper_msgs.msg import GripperState, SimGroundTruth
 from gripper_msgs.srv import SetForce, SetOpening
 from support.processes import wait_until
-from support.reliability import Gripper
+from support.reliability import Gripper, ros_now
 from support.suite import start_suite
 
 pytestmark = pytest.mark.system
@@ -32,6 +33,22 @@ class Chain:
         self.state.wait_for(lambda m: m.mode == GripperState.IDLE and math.isfinite(m.opening),
                             20.0, 'the controller idle with sensor data')
 
+    def close(self) -> None:
+        for collector in (self.truth, self.state):
+            self.ros.drop(collector.subscription)
+
+    def assert_unchanged(self, opening_m: float, span_s: float = 0.5) -> None:
+        """Over ``span_s`` of the simulator's stamps from now, the opening stays at
+        ``opening_m`` and the controller IDLE."""
+        self.state.clear()
+        start_s = ros_now(self.ros)
+        self.truth.wait_for(lambda m: header_stamp_s(m) >= start_s + span_s, 10.0,
+                            f'{span_s} s of ground truth')
+        openings = [m.opening for m in self.truth.snapshot() if header_stamp_s(m) >= start_s]
+        assert max(abs(opening - opening_m) for opening in openings) < 2e-5, 'nothing moves'
+        modes = {MODES[m.mode] for m in self.state.snapshot()}
+        assert modes <= {'IDLE'}, modes
+
     def set_opening(self, opening):
         return self.ros.call(SetOpening, '/set_opening', SetOpening.Request(opening=opening))
 
@@ -45,6 +62,15 @@ def open_chain(ros, launch):
     start_suite(ros, launch, 'backend:=sim', 'sim.scenario:=none',
                 'sim.initial_opening_m:=0.05')
     return Chain(ros)
+
+
+@pytest.fixture(scope='class')
+def idle_chain(ros, class_launch):
+    start_suite(ros, class_launch, 'backend:=sim', 'sim.scenario:=none',
+                'sim.initial_opening_m:=0.05')
+    chain = Chain(ros)
+    yield chain
+    chain.close()
 
 
 @pytest.fixture
@@ -84,24 +110,29 @@ def test_new_target_mid_move(open_chain):
     assert min(openings) > 0.02 + 0.01, 'it turned back well before the old target'
 
 
-@pytest.mark.parametrize('request_kind,opening,expected', [
-    ('nan', math.nan, Refusal.NOT_FINITE), ('inf', math.inf, Refusal.NOT_FINITE),
-    ('outside', 0.091, Refusal.OUT_OF_STROKE)])
-def test_bad_openings_refused_and_nothing_moves(open_chain, request_kind, opening, expected):
-    chain = open_chain
-    before = chain.truth.wait_for(timeout_s=10.0).opening
-    reply = chain.set_opening(opening)
-    assert not reply.success and refusal_code(reply.message) == expected, reply.message
-    time.sleep(0.5)
-    assert chain.truth.latest().opening == pytest.approx(before, abs=2e-5)
+class TestRefusals:
+    """Bad openings and forces, refused with a code and nothing moving: one suite for the
+    class (a refusal changes nothing; each test checks that it did not)."""
 
+    @pytest.mark.parametrize('request_kind,opening,expected', [
+        ('nan', math.nan, Refusal.NOT_FINITE), ('inf', math.inf, Refusal.NOT_FINITE),
+        ('outside', 0.091, Refusal.OUT_OF_STROKE)])
+    def test_bad_openings_refused_and_nothing_moves(self, idle_chain, request_kind, opening,
+                                                    expected):
+        chain = idle_chain
+        before = chain.truth.wait_for(timeout_s=10.0).opening
+        reply = chain.set_opening(opening)
+        assert not reply.success and refusal_code(reply.message) == expected, reply.message
+        chain.assert_unchanged(before)
 
-@pytest.mark.parametrize('force,level,expected', [
-    (-1.0, 0, Refusal.FORCE_OUT_OF_RANGE), (1000.0, 0, Refusal.FORCE_OUT_OF_RANGE),
-    (math.nan, 0, Refusal.NOT_FINITE), (0.0, 9, Refusal.BAD_LEVEL)])
-def test_bad_forces_refused(open_chain, force, level, expected):
-    reply = open_chain.set_force(force, level)
-    assert not reply.success and refusal_code(reply.message) == expected, reply.message
+    @pytest.mark.parametrize('force,level,expected', [
+        (-1.0, 0, Refusal.FORCE_OUT_OF_RANGE), (1000.0, 0, Refusal.FORCE_OUT_OF_RANGE),
+        (math.nan, 0, Refusal.NOT_FINITE), (0.0, 9, Refusal.BAD_LEVEL)])
+    def test_bad_forces_refused_and_nothing_moves(self, idle_chain, force, level, expected):
+        before = idle_chain.truth.wait_for(timeout_s=10.0).opening
+        reply = idle_chain.set_force(force, level)
+        assert not reply.success and refusal_code(reply.message) == expected, reply.message
+        idle_chain.assert_unchanged(before)
 
 
 def test_unexpected_obstacle_stops_the_move(ros, launch):

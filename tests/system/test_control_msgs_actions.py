@@ -40,6 +40,10 @@ class Rig:
         self.parallel = ros.action_client(ParallelGripperCommand, '/parallel_gripper_cmd',
                                           TIMEOUT_S)
 
+    def close(self) -> None:
+        for collector in (self.truth, self.state, self.logs):
+            self.ros.drop(collector.subscription)
+
     def send(self, client, goal, feedback: list | None = None):
         callback = feedback.append if feedback is not None else None
         return self.ros.send_goal(client, goal, TIMEOUT_S, feedback_callback=callback)
@@ -89,6 +93,23 @@ def open_rig(ros, launch):
     return Rig(ros)
 
 
+@pytest.fixture(scope='class')
+def shared_open_rig(ros, class_launch):
+    start_suite(ros, class_launch, 'backend:=sim', 'sim.scenario:=none',
+                'sim.initial_opening_m:=0.05')
+    rig = Rig(ros)
+    yield rig
+    rig.close()
+
+
+@pytest.fixture
+def idle_rig(shared_open_rig):
+    """The class's suite, IDLE, with only this test's log lines."""
+    shared_open_rig.logs.clear()
+    assert shared_open_rig.state.latest().mode == GripperState.IDLE
+    return shared_open_rig
+
+
 @pytest.fixture
 def object_rig(ros, launch):
     """The centred 3 cm object (1e6 N/m), the fingers 15 mm open around it."""
@@ -127,22 +148,6 @@ def test_gripper_cmd_move_reaches_the_position(open_rig):
     assert result.position == pytest.approx(0.045, abs=5e-4)
     assert open_rig.truth.latest().opening == pytest.approx(0.045, abs=5e-4)
     assert feedback and all(0.044 < f.feedback.position < 0.051 for f in feedback)
-
-
-@pytest.mark.parametrize('goal, code', [
-    (gripper_goal(math.nan), Refusal.NOT_FINITE),
-    (gripper_goal(0.091), Refusal.OUT_OF_STROKE),
-    (gripper_goal(0.03, max_effort=1000.0), Refusal.FORCE_OUT_OF_RANGE),
-    (gripper_goal(0.03, max_effort=-1.0), Refusal.FORCE_OUT_OF_RANGE),
-], ids=['nan', 'out_of_stroke', 'effort_beyond_max_force_n', 'negative_effort'])
-def test_gripper_cmd_bad_goal_rejected_with_a_reason(open_rig, goal, code):
-    before = open_rig.truth.wait_for(timeout_s=TIMEOUT_S).opening
-    handle = open_rig.send(open_rig.cmd, goal)
-    assert not handle.accepted
-    reason = open_rig.rejection_reason('gripper_cmd', code)
-    assert len(reason) > len(f'gripper_cmd goal rejected: {code.value}: ')
-    assert open_rig.state.latest().mode == GripperState.IDLE
-    assert open_rig.assert_holds() == pytest.approx(before, abs=2e-5)
 
 
 def test_gripper_cmd_cancel_stops_and_holds(open_rig):
@@ -194,16 +199,40 @@ def test_parallel_gripper_cmd_move_reaches_the_position(open_rig):
     assert feedback and feedback[-1].feedback.state.name == [JOINT]
 
 
-@pytest.mark.parametrize('goal, code, says', [
-    (joint_goal(0.03, name='panda_finger_joint1'), Refusal.WRONG_JOINT, f"'{JOINT}'"),
-    (ParallelGripperCommand.Goal(command=JointState(name=[JOINT], position=[0.03, 0.03])),
-     Refusal.BAD_COMMAND_SIZE, 'position has 2 values'),
-    (ParallelGripperCommand.Goal(command=JointState(name=[JOINT, 'other'], position=[0.03, 0.03])),
-     Refusal.BAD_COMMAND_SIZE, '2 joints'),
-    (joint_goal(0.091), Refusal.OUT_OF_STROKE, 'stroke'),
-], ids=['wrong_joint', 'two_positions', 'two_joints', 'out_of_stroke'])
-def test_parallel_gripper_cmd_bad_goal_rejected_with_a_reason(open_rig, goal, code, says):
-    handle = open_rig.send(open_rig.parallel, goal)
-    assert not handle.accepted
-    assert says in open_rig.rejection_reason('parallel_gripper_cmd', code)
-    assert open_rig.state.latest().mode == GripperState.IDLE
+class TestRefusedGoals:
+    """Bad goals on both actions, each rejected with its reason, nothing moving: one suite
+    for the class (a refusal changes nothing; each test checks that it did not)."""
+
+    @pytest.mark.parametrize('goal, code', [
+        (gripper_goal(math.nan), Refusal.NOT_FINITE),
+        (gripper_goal(0.091), Refusal.OUT_OF_STROKE),
+        (gripper_goal(0.03, max_effort=1000.0), Refusal.FORCE_OUT_OF_RANGE),
+        (gripper_goal(0.03, max_effort=-1.0), Refusal.FORCE_OUT_OF_RANGE),
+    ], ids=['nan', 'out_of_stroke', 'effort_beyond_max_force_n', 'negative_effort'])
+    def test_gripper_cmd_bad_goal_rejected_with_a_reason(self, idle_rig, goal, code):
+        before = idle_rig.truth.wait_for(timeout_s=TIMEOUT_S).opening
+        handle = idle_rig.send(idle_rig.cmd, goal)
+        assert not handle.accepted
+        reason = idle_rig.rejection_reason('gripper_cmd', code)
+        assert len(reason) > len(f'gripper_cmd goal rejected: {code.value}: ')
+        assert idle_rig.state.latest().mode == GripperState.IDLE
+        assert idle_rig.assert_holds() == pytest.approx(before, abs=2e-5)
+
+    @pytest.mark.parametrize('goal, code, says', [
+        (joint_goal(0.03, name='panda_finger_joint1'), Refusal.WRONG_JOINT, f"'{JOINT}'"),
+        (ParallelGripperCommand.Goal(command=JointState(name=[JOINT],
+                                                        position=[0.03, 0.03])),
+         Refusal.BAD_COMMAND_SIZE, 'position has 2 values'),
+        (ParallelGripperCommand.Goal(command=JointState(name=[JOINT, 'other'],
+                                                        position=[0.03, 0.03])),
+         Refusal.BAD_COMMAND_SIZE, '2 joints'),
+        (joint_goal(0.091), Refusal.OUT_OF_STROKE, 'stroke'),
+    ], ids=['wrong_joint', 'two_positions', 'two_joints', 'out_of_stroke'])
+    def test_parallel_gripper_cmd_bad_goal_rejected_with_a_reason(self, idle_rig, goal, code,
+                                                                  says):
+        before = idle_rig.truth.wait_for(timeout_s=TIMEOUT_S).opening
+        handle = idle_rig.send(idle_rig.parallel, goal)
+        assert not handle.accepted
+        assert says in idle_rig.rejection_reason('parallel_gripper_cmd', code)
+        assert idle_rig.state.latest().mode == GripperState.IDLE
+        assert idle_rig.assert_holds() == pytest.approx(before, abs=2e-5)

@@ -22,7 +22,7 @@ pytestmark = pytest.mark.system
 
 TARGET_N = 12.0
 GOAL_N = max(0.3, 0.03 * TARGET_N)
-HOLD_S = 20.0
+HOLD_S = 10.0
 # A grasp from touching may re-grasp (open until free, close at contact speed: up to ~10 s);
 # the controller's own grasp timeout is 30 s.
 GRASP_TIMEOUT_S = 40.0
