@@ -100,9 +100,7 @@ class Rig:
 
 @pytest.fixture
 def rig(ros, launch):
-    """A suite for each test function (shared by its examples). Not module-scoped: a re-run
-    (pytest-rerunfailures) of a test rebuilt a module-scoped suite beside the live one, two
-    drivers then served the same topics and every later test failed."""
+    """A suite for each test function (shared by its examples); TestRequests shares one."""
     return Rig(ros, launch)
 
 
@@ -136,65 +134,71 @@ def _judge(suite, reply, bad: bool, before: float, request: str) -> None:
     suite.alive()
 
 
-# services ------------------------------------------------------------------------------------
+class TestRequests:
+    """Service calls and action goals, bad and good, on one suite for the class (each test
+    checks that a refusal moved nothing and halts what it did accept)."""
 
-@FEW
-@given(opening=ANY_FLOAT)
-def test_set_opening_refuses_bad_openings(suite, opening):
-    before = suite.still()
-    reply = suite.ros.call(SetOpening, '/set_opening', SetOpening.Request(opening=opening))
-    _judge(suite, reply, not _in_stroke(opening), before, f'set_opening({opening!r})')
+    @pytest.fixture(scope='class')
+    def rig(self, ros, class_launch):
+        with ros.scoped():
+            yield Rig(ros, class_launch)
 
+    # services --------------------------------------------------------------------------------
 
-@FEW
-@given(force=ANY_FLOAT, level=st.integers(0, 255), width=ANY_FLOAT)
-def test_set_force_refuses_bad_requests(suite, force, level, width):
-    before = suite.still()
-    reply = suite.ros.call(SetForce, '/set_force',
-                           SetForce.Request(force=force, level=level, expected_width=width))
-    bad = level > 3 or not math.isfinite(width) or (
-        level == 0 and not (math.isfinite(force) and 0.0 < force <= MAX_FORCE_N)) or (
-        width != 0.0 and not _in_stroke(width))
-    _judge(suite, reply, bad, before, f'set_force({force!r}, {level}, {width!r})')
+    @FEW
+    @given(opening=ANY_FLOAT)
+    def test_set_opening_refuses_bad_openings(self, suite, opening):
+        before = suite.still()
+        reply = suite.ros.call(SetOpening, '/set_opening', SetOpening.Request(opening=opening))
+        _judge(suite, reply, not _in_stroke(opening), before, f'set_opening({opening!r})')
 
+    @FEW
+    @given(force=ANY_FLOAT, level=st.integers(0, 255), width=ANY_FLOAT)
+    def test_set_force_refuses_bad_requests(self, suite, force, level, width):
+        before = suite.still()
+        reply = suite.ros.call(SetForce, '/set_force',
+                               SetForce.Request(force=force, level=level, expected_width=width))
+        bad = level > 3 or not math.isfinite(width) or (
+            level == 0 and not (math.isfinite(force) and 0.0 < force <= MAX_FORCE_N)) or (
+            width != 0.0 and not _in_stroke(width))
+        _judge(suite, reply, bad, before, f'set_force({force!r}, {level}, {width!r})')
 
-@FEW
-@given(calls=st.lists(st.sampled_from(['/stop', '/tare']), min_size=1, max_size=6))
-def test_stop_and_tare_in_any_order(suite, calls):
-    """stop always succeeds from IDLE and nothing moves; tare with nothing in contact
-    succeeds, or is refused for want of evidence (the fingers rest short of the open quarter
-    of the stroke: nothing tells them free, issue 21) or of readings (an estimator just
-    started); either replies with a message."""
-    before = suite.still()
-    for name in calls:
-        reply = suite.ros.call(Trigger, name, Trigger.Request())
-        assert reply.message.strip()
-        if name == '/tare' and not reply.success:
-            assert parse_coded(reply.message, TareRefusal)[0] in (
-                TareRefusal.NO_EVIDENCE, TareRefusal.TOO_FEW_READINGS), reply.message
-        else:
-            assert reply.success, f'{name}: {reply.message}'
-    suite.assert_no_motion(before, ' '.join(calls))
-    suite.alive()
+    @FEW
+    @given(calls=st.lists(st.sampled_from(['/stop', '/tare']), min_size=1, max_size=6))
+    def test_stop_and_tare_in_any_order(self, suite, calls):
+        """stop always succeeds from IDLE and nothing moves; tare with nothing in contact
+        succeeds, or is refused for want of evidence (the fingers rest short of the open quarter
+        of the stroke: nothing tells them free, issue 21) or of readings (an estimator just
+        started); either replies with a message."""
+        before = suite.still()
+        for name in calls:
+            reply = suite.ros.call(Trigger, name, Trigger.Request())
+            assert reply.message.strip()
+            if name == '/tare' and not reply.success:
+                assert parse_coded(reply.message, TareRefusal)[0] in (
+                    TareRefusal.NO_EVIDENCE, TareRefusal.TOO_FEW_READINGS), reply.message
+            else:
+                assert reply.success, f'{name}: {reply.message}'
+        suite.assert_no_motion(before, ' '.join(calls))
+        suite.alive()
 
+    # action ----------------------------------------------------------------------------------
 
-# action --------------------------------------------------------------------------------------
-
-@FEW
-@given(opening=ANY_FLOAT, max_force=ANY_FLOAT)
-def test_action_goals_with_bad_numbers_are_rejected(suite, opening, max_force):
-    before = suite.still()
-    handle = suite.ros.send_goal(suite.action,
-                                 GripperCommand.Goal(opening=opening, max_force=max_force))
-    bad = not _in_stroke(opening) or \
-        not (math.isfinite(max_force) and (max_force == 0.0 or 0.0 < max_force <= MAX_FORCE_N))
-    if bad:
-        assert not handle.accepted, f'goal ({opening!r}, {max_force!r}) accepted'
-        suite.assert_no_motion(before, f'goal ({opening!r}, {max_force!r})')
-    elif handle.accepted:
-        suite.ros.cancel_goal(handle)
-        suite.halt()
-    suite.alive()
+    @FEW
+    @given(opening=ANY_FLOAT, max_force=ANY_FLOAT)
+    def test_action_goals_with_bad_numbers_are_rejected(self, suite, opening, max_force):
+        before = suite.still()
+        handle = suite.ros.send_goal(suite.action,
+                                     GripperCommand.Goal(opening=opening, max_force=max_force))
+        bad = not _in_stroke(opening) or \
+            not (math.isfinite(max_force) and (max_force == 0.0 or 0.0 < max_force <= MAX_FORCE_N))
+        if bad:
+            assert not handle.accepted, f'goal ({opening!r}, {max_force!r}) accepted'
+            suite.assert_no_motion(before, f'goal ({opening!r}, {max_force!r})')
+        elif handle.accepted:
+            suite.ros.cancel_goal(handle)
+            suite.halt()
+        suite.alive()
 
 
 # parameters ----------------------------------------------------------------------------------

@@ -26,6 +26,7 @@ of a failing test.
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import sys
 import threading
@@ -289,6 +290,17 @@ class RosClient:
         collector.subscription = subscription
         self.collectors.append(collector)
         return collector
+
+    @contextlib.contextmanager
+    def scoped(self):
+        """Subscriptions made in the block are dropped when it ends: a fixture shared by a
+        class keeps them for its tests, not for the rest of the module."""
+        before = {id(collector) for collector in self.collectors}
+        try:
+            yield
+        finally:
+            for collector in [c for c in self.collectors if id(c) not in before]:
+                self.drop(collector.subscription)
 
     def drop(self, subscription) -> None:
         """Destroy a subscription and forget its collector (the spin thread rides over the

@@ -33,10 +33,6 @@ class Chain:
         self.state.wait_for(lambda m: m.mode == GripperState.IDLE and math.isfinite(m.opening),
                             20.0, 'the controller idle with sensor data')
 
-    def close(self) -> None:
-        for collector in (self.truth, self.state):
-            self.ros.drop(collector.subscription)
-
     def assert_unchanged(self, opening_m: float, span_s: float = 0.5) -> None:
         """Over ``span_s`` of the simulator's stamps from now, the opening stays at
         ``opening_m`` and the controller IDLE."""
@@ -66,11 +62,10 @@ def open_chain(ros, launch):
 
 @pytest.fixture(scope='class')
 def idle_chain(ros, class_launch):
-    start_suite(ros, class_launch, 'backend:=sim', 'sim.scenario:=none',
-                'sim.initial_opening_m:=0.05')
-    chain = Chain(ros)
-    yield chain
-    chain.close()
+    with ros.scoped():
+        start_suite(ros, class_launch, 'backend:=sim', 'sim.scenario:=none',
+                    'sim.initial_opening_m:=0.05')
+        yield Chain(ros)
 
 
 @pytest.fixture

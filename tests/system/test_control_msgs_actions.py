@@ -40,10 +40,6 @@ class Rig:
         self.parallel = ros.action_client(ParallelGripperCommand, '/parallel_gripper_cmd',
                                           TIMEOUT_S)
 
-    def close(self) -> None:
-        for collector in (self.truth, self.state, self.logs):
-            self.ros.drop(collector.subscription)
-
     def send(self, client, goal, feedback: list | None = None):
         callback = feedback.append if feedback is not None else None
         return self.ros.send_goal(client, goal, TIMEOUT_S, feedback_callback=callback)
@@ -95,11 +91,10 @@ def open_rig(ros, launch):
 
 @pytest.fixture(scope='class')
 def shared_open_rig(ros, class_launch):
-    start_suite(ros, class_launch, 'backend:=sim', 'sim.scenario:=none',
-                'sim.initial_opening_m:=0.05')
-    rig = Rig(ros)
-    yield rig
-    rig.close()
+    with ros.scoped():
+        start_suite(ros, class_launch, 'backend:=sim', 'sim.scenario:=none',
+                    'sim.initial_opening_m:=0.05')
+        yield Rig(ros)
 
 
 @pytest.fixture
