@@ -16,6 +16,9 @@ from gripper_msgs.msg import ArmatureCommand, SensorReadings
 
 from .processes import ManagedProcess, wait_until
 
+# The driver's simulator with nothing between the fingers, 50 mm open.
+OPEN_SIM = ('backend:=sim', 'sim.scenario:=none', 'sim.initial_opening_m:=0.05')
+
 
 @dataclass
 class Starting:

@@ -19,7 +19,7 @@ from gripper_msgs.msg import GripperState, SimGroundTruth
 from gripper_msgs.srv import SetForce, SetOpening
 from support.processes import wait_until
 from support.reliability import Gripper, ros_now
-from support.suite import start_suite
+from support.suite import OPEN_SIM, start_suite
 
 pytestmark = pytest.mark.system
 MODES = {v: k for k, v in vars(GripperState).items() if k.isupper() and isinstance(v, int)}
@@ -55,16 +55,14 @@ class Chain:
 
 @pytest.fixture
 def open_chain(ros, launch):
-    start_suite(ros, launch, 'backend:=sim', 'sim.scenario:=none',
-                'sim.initial_opening_m:=0.05')
+    start_suite(ros, launch, *OPEN_SIM)
     return Chain(ros)
 
 
 @pytest.fixture(scope='class')
 def idle_chain(ros, class_launch):
     with ros.scoped():
-        start_suite(ros, class_launch, 'backend:=sim', 'sim.scenario:=none',
-                    'sim.initial_opening_m:=0.05')
+        start_suite(ros, class_launch, *OPEN_SIM)
         yield Chain(ros)
 
 

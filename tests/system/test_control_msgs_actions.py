@@ -21,7 +21,7 @@ from gripper_control.modes import Refusal
 from gripper_msgs.msg import GripperState, SimGroundTruth
 from gripper_msgs.srv import SetOpening
 from support.processes import wait_until
-from support.suite import start_suite
+from support.suite import OPEN_SIM, start_suite
 
 pytestmark = pytest.mark.system
 JOINT = 'gripper_opening'           # what joint_states publishes (the controller's joint_name)
@@ -85,15 +85,14 @@ def gripper_goal(position: float, max_effort: float = 0.0) -> GripperCommand.Goa
 
 @pytest.fixture
 def open_rig(ros, launch):
-    start_suite(ros, launch, 'backend:=sim', 'sim.scenario:=none', 'sim.initial_opening_m:=0.05')
+    start_suite(ros, launch, *OPEN_SIM)
     return Rig(ros)
 
 
 @pytest.fixture(scope='class')
 def shared_open_rig(ros, class_launch):
     with ros.scoped():
-        start_suite(ros, class_launch, 'backend:=sim', 'sim.scenario:=none',
-                    'sim.initial_opening_m:=0.05')
+        start_suite(ros, class_launch, *OPEN_SIM)
         yield Rig(ros)
 
 

@@ -13,7 +13,7 @@ import re
 import pytest
 
 from gripper_msgs.msg import GripperState, SimGroundTruth
-from support.suite import start_suite
+from support.suite import OPEN_SIM, start_suite
 
 pytestmark = pytest.mark.system
 REPO = pathlib.Path(__file__).resolve().parents[2]
@@ -27,8 +27,7 @@ RESULT = re.compile(r'result: status=(\d+) position=(\S+) effort=(\S+) '
 @pytest.fixture
 def suite(ros, launch, safety_monitor):
     safety_monitor.watch(NAMESPACE)
-    start_suite(ros, launch, 'backend:=sim', 'sim.scenario:=none', 'sim.initial_opening_m:=0.05',
-                namespace=NAMESPACE)
+    start_suite(ros, launch, *OPEN_SIM, namespace=NAMESPACE)
     truth = ros.subscribe(SimGroundTruth, f'{NAMESPACE}/sim/ground_truth')
     state = ros.subscribe(GripperState, f'{NAMESPACE}/state', 10)
     state.wait_for(lambda m: m.mode == GripperState.IDLE and math.isfinite(m.opening),
