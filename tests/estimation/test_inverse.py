@@ -111,7 +111,12 @@ def test_closed_form_is_the_least_squares_optimum(sections, face, rng):
         gtol=1e-15,
     )
     assert estimate.chi2 <= 2.0 * fit.cost + 1e-9
-    np.testing.assert_allclose(estimate.theta, fit.x, rtol=1e-5, atol=1e-8)
+    # judged in the estimate's own standard deviations: F_y lies along a direction the gauges
+    # barely see (it trades against d_y1 - d_y2), where the numerical optimiser stops 2e-6
+    # stddevs away (4e-5 of the value) on some CPUs; a wrong optimum is far off
+    stddev = np.sqrt(np.diag(estimate.covariance))
+    assert np.all(np.abs(estimate.theta - fit.x) <= 1e-3 * stddev), (
+        (estimate.theta - fit.x) / stddev)
 
 
 def test_noise_errors_inside_reported_uncertainty(sections, face):
