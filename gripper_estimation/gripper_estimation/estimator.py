@@ -691,6 +691,7 @@ class ContactEstimator:
                 f.location_valid,
                 f.tangential_valid,
                 tangential_significant,
+                f.location_stddev_m,
             )
             for f in fingers
         )

@@ -35,7 +35,10 @@ class GraspConfig:
     is not secure; ``object_width_m`` with ``opening_tolerance_m``: optional opening check;
     ``friction_coefficient``: a tangential force beyond the friction cone |F_t| <= mu F_z is
     implausible for a held object (it would slide, or a load the model lacks is read as one)
-    and never PROPER, whatever its significance.
+    and never PROPER, whatever its significance; ``location_confidence_k``: a location the
+    estimator could not determine (its ``location_valid`` False) still counts as away from
+    every edge when the box of this many of its standard deviations around it lies inside the
+    face less the edge margin (:func:`confidently_inside`); otherwise it is "not determined".
     """
 
     edge_margin_m: float = 0.003
@@ -45,6 +48,7 @@ class GraspConfig:
     object_width_m: float | None = None
     opening_tolerance_m: float = 0.002
     friction_coefficient: float = 0.5
+    location_confidence_k: float = 2.0
 
     def check(self) -> str | None:
         for name in (
@@ -54,6 +58,7 @@ class GraspConfig:
             'min_holding_force_n',
             'opening_tolerance_m',
             'friction_coefficient',
+            'location_confidence_k',
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
@@ -68,7 +73,9 @@ class FingerContactView:
     ``tangential_significant``: the estimator's significance test on the tangential force
     (its ML estimate differs from zero by more than k of its own standard deviations); False
     means any reported tangential force is within the noise and the object is not tilted;
-    None: no test, the magnitude alone decides.
+    None: no test, the magnitude alone decides. ``location_stddev_m``: the location's (x, y)
+    standard deviations, which let an undetermined location still place the contact away from
+    the edges (None: an undetermined location decides nothing).
     """
 
     in_contact: bool
@@ -77,6 +84,7 @@ class FingerContactView:
     location_valid: bool
     tangential_valid: bool
     tangential_significant: bool | None = None
+    location_stddev_m: np.ndarray | None = None
 
 
 def edge_report(face: FaceExtent, location_m) -> tuple[float, str]:
@@ -89,6 +97,18 @@ def edge_report(face: FaceExtent, location_m) -> tuple[float, str]:
         (0.5 * face.width_m + x, '-x side'),
     ]
     return min(edges)
+
+
+def confidently_inside(face: FaceExtent, location_m, stddev_m, margin_m: float,
+                       k: float) -> bool:
+    """Whether the box of ``k`` standard deviations ``stddev_m`` (x, y) around a face-centred
+    ``location_m`` lies inside the face less ``margin_m`` on every side: the contact is then
+    away from every edge, however undetermined its exact place."""
+    if stddev_m is None:
+        return False
+    half = np.array([0.5 * face.width_m, 0.5 * face.length_m]) - margin_m
+    reach = np.abs(np.asarray(location_m, dtype=float)) + k * np.asarray(stddev_m, dtype=float)
+    return bool(np.all(reach <= half))
 
 
 def friction_cone_problems(fingers, friction_coefficient: float) -> list[str]:
@@ -131,7 +151,9 @@ def classify_grasp(
         )
     for i, finger in enumerate(fingers):
         if not finger.location_valid:
-            problems.append(f'finger {i + 1} contact location not determined')
+            if not confidently_inside(face, finger.location_m, finger.location_stddev_m,
+                                      config.edge_margin_m, config.location_confidence_k):
+                problems.append(f'finger {i + 1} contact location not determined')
             continue
         distance_m, edge = edge_report(face, finger.location_m)
         if distance_m < 0.0:

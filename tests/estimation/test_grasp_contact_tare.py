@@ -1,3 +1,5 @@
+import math
+
 import numpy as np
 import pytest
 
@@ -119,3 +121,25 @@ def test_tilt_needs_significance(face):
     noisy = FingerContactView(True, np.array([3.1, 0.0, 10.0]), np.zeros(2), True, True, False)
     assert classify_grasp((tilted, tilted), face, GraspConfig(), 10.0)[0] == GraspClass.IMPROPER
     assert classify_grasp((noisy, noisy), face, GraspConfig(), 10.0)[0] == GraspClass.PROPER
+
+
+def test_an_undetermined_location_decides_only_when_clear_of_the_edges(face):
+    """Face 12.5 x 30 mm, margin 3 mm: the box of 2 stddevs must lie within +-3.25 x +-12 mm."""
+    def undetermined(location_m, stddev_m):
+        return FingerContactView(True, np.array([0.0, 0.0, 2.0]), np.array(location_m), False,
+                                 True, False, np.array(stddev_m))
+    centre = view(force=(0.0, 0.0, 2.0))
+    clear = undetermined((0.001, 0.004), (0.001, 0.0039))      # reaches 3.0 x 11.8 mm
+    grasp, detail = classify_grasp((clear, centre), face, GraspConfig(), 2.0)
+    assert grasp == GraspClass.PROPER, detail
+    for location_m, stddev_m in (((0.001, 0.004), (0.001, 0.0041)),   # reaches 12.2 mm
+                                 ((0.0015, 0.0), (0.001, 0.0025)),     # reaches 3.5 mm in x
+                                 ((0.0, 0.0), (np.inf, np.inf))):      # nothing known
+        grasp, detail = classify_grasp((undetermined(location_m, stddev_m), centre), face,
+                                       GraspConfig(), 2.0)
+        assert grasp == GraspClass.IMPROPER, (location_m, stddev_m)
+        assert 'finger 1 contact location not determined' in detail
+    # without stddevs an undetermined location decides nothing, as before
+    bare = FingerContactView(True, np.array([0.0, 0.0, 2.0]), np.zeros(2), False, True, False)
+    assert classify_grasp((bare, centre), face, GraspConfig(), 2.0)[0] == GraspClass.IMPROPER
+    assert GraspConfig(location_confidence_k=math.nan).check() is not None
