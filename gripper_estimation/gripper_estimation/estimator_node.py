@@ -135,6 +135,10 @@ NODE_PARAMETERS = [
     ParameterSpec('grasp_tangential_fraction', _DEFAULTS.grasp.tangential_fraction,
                   'tangential force above this fraction of F_z means a tilted object',
                   0.0, 10.0),
+    ParameterSpec('grasp_location_confidence_k', _DEFAULTS.grasp.location_confidence_k,
+                  'a contact location whose stddev exceeds 2 mm (not determined) still counts as '
+                  'away from the edges when this many stddevs around it lie inside the face '
+                  'less the edge margin; stddevs', 0.0, 10.0),
     ParameterSpec('object_width_m', 0.0,
                   'width of the object to hold, checked against the opening, m (0 = unknown, '
                   'no check)', 0.0, 0.2),
@@ -193,6 +197,7 @@ def estimator_config(values: Mapping[str, Any]) -> tuple[ContactEstimatorConfig 
         contact=ContactDetectionConfig(on_threshold_n=on_n, off_threshold_n=off_n),
         grasp=replace(GraspConfig(), edge_margin_m=values['grasp_edge_margin_m'],
                       tangential_fraction=values['grasp_tangential_fraction'],
+                      location_confidence_k=values['grasp_location_confidence_k'],
                       object_width_m=width_m if width_m > 0.0 else None),
         tare=replace(TareConfig(), window_samples=values['tare_window_samples'],
                      free_opening_margin_m=values['tare_free_opening_margin_m'],

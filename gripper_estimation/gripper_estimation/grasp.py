@@ -48,7 +48,7 @@ class GraspConfig:
     object_width_m: float | None = None
     opening_tolerance_m: float = 0.002
     friction_coefficient: float = 0.5
-    location_confidence_k: float = 2.0
+    location_confidence_k: float = 1.0
 
     def check(self) -> str | None:
         for name in (

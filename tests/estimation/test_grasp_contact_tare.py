@@ -124,16 +124,17 @@ def test_tilt_needs_significance(face):
 
 
 def test_an_undetermined_location_decides_only_when_clear_of_the_edges(face):
-    """Face 12.5 x 30 mm, margin 3 mm: the box of 2 stddevs must lie within +-3.25 x +-12 mm."""
+    """Face 12.5 x 30 mm, margin 3 mm: the box of one stddev (the default k) around the
+    location must lie within +-3.25 x +-12 mm."""
     def undetermined(location_m, stddev_m):
         return FingerContactView(True, np.array([0.0, 0.0, 2.0]), np.array(location_m), False,
                                  True, False, np.array(stddev_m))
     centre = view(force=(0.0, 0.0, 2.0))
-    clear = undetermined((0.001, 0.004), (0.001, 0.0039))      # reaches 3.0 x 11.8 mm
+    clear = undetermined((0.001, 0.004), (0.002, 0.0079))      # reaches 3.0 x 11.9 mm
     grasp, detail = classify_grasp((clear, centre), face, GraspConfig(), 2.0)
     assert grasp == GraspClass.PROPER, detail
-    for location_m, stddev_m in (((0.001, 0.004), (0.001, 0.0041)),   # reaches 12.2 mm
-                                 ((0.0015, 0.0), (0.001, 0.0025)),     # reaches 3.5 mm in x
+    for location_m, stddev_m in (((0.001, 0.004), (0.002, 0.0081)),   # reaches 12.1 mm
+                                 ((0.0015, 0.0), (0.002, 0.005)),      # reaches 3.5 mm in x
                                  ((0.0, 0.0), (np.inf, np.inf))):      # nothing known
         grasp, detail = classify_grasp((undetermined(location_m, stddev_m), centre), face,
                                        GraspConfig(), 2.0)
@@ -143,3 +144,5 @@ def test_an_undetermined_location_decides_only_when_clear_of_the_edges(face):
     bare = FingerContactView(True, np.array([0.0, 0.0, 2.0]), np.zeros(2), False, True, False)
     assert classify_grasp((bare, centre), face, GraspConfig(), 2.0)[0] == GraspClass.IMPROPER
     assert GraspConfig(location_confidence_k=math.nan).check() is not None
+    k2 = GraspConfig(location_confidence_k=2.0)  # a stricter k refuses the first box
+    assert classify_grasp((clear, centre), face, k2, 2.0)[0] == GraspClass.IMPROPER
