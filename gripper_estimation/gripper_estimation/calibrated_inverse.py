@@ -32,7 +32,9 @@ tangential force and from ``alternative`` (the caller's nominal root on the curr
 so a start (or the window before) that sat by the far root does not keep it: of two fits that
 explain the strains alike (chi2 within ``ROOT_TIE_CHI2``) the one with its contacts on the
 face (``face``), then the smaller |F_t|, is kept, the nominal solver's rule; otherwise the
-better fit.
+better fit, except that a fit with a contact off its face must be better by ``OFF_FACE_CHI2``
+to displace one with both on them (a contact cannot be off the face; the far root's small
+edge in chi2 is the unit's model error, not evidence).
 At a centred grasp the first-order Jacobian has rank 6
 (F_y trades against d_y1 - d_y2 and eps_4 + eps_8 = 0): the ML fit's steps are damped
 (Levenberg-Marquardt) so they stay finite along that direction, and its covariance carries a
@@ -66,6 +68,11 @@ NO_TANGENTIAL_SIGMA_N = 1.0e-6
 # of SPEC §6's ruling, within the noise): the one on the face, then with the smaller |F_t|,
 # is kept (CalibratedSolver._preferred).
 ROOT_TIE_CHI2 = 1.0
+# A fit that puts a contact more than OFF_FACE_M beyond its face (a contact cannot be there)
+# displaces one with both contacts on their faces only if it explains the strains better by
+# more than this chi2 (5 sigma): the data must insist on it.
+OFF_FACE_M = 1.0e-3
+OFF_FACE_CHI2 = 25.0
 
 
 @dataclass(frozen=True)
@@ -220,13 +227,19 @@ class CalibratedSolver:
 
     def _preferred(self, candidate: tuple, incumbent: tuple) -> bool:
         """Whether the ML fit ``candidate`` (theta, covariance, chi2) beats ``incumbent``:
-        a chi2 lower by more than ``ROOT_TIE_CHI2``; within it (two exact roots), the contacts
-        nearer the face (``face``), then the smaller |F_t|."""
-        if candidate[2] < incumbent[2] - ROOT_TIE_CHI2:
+        a chi2 lower by more than ``ROOT_TIE_CHI2`` (``OFF_FACE_CHI2`` when one of the two
+        puts a contact off its face, ``OFF_FACE_M``, and the other does not); within it (two
+        exact roots), the contacts nearer the face (``face``), then the smaller |F_t|."""
+        rank_candidate, rank_incumbent = (self._root_rank(candidate[0]),
+                                          self._root_rank(incumbent[0]))
+        margin = ROOT_TIE_CHI2
+        if (rank_candidate[0] > OFF_FACE_M) != (rank_incumbent[0] > OFF_FACE_M):
+            margin = OFF_FACE_CHI2
+        if candidate[2] < incumbent[2] - margin:
             return True
-        if candidate[2] > incumbent[2] + ROOT_TIE_CHI2:
+        if candidate[2] > incumbent[2] + margin:
             return False
-        return self._root_rank(candidate[0]) < self._root_rank(incumbent[0])
+        return rank_candidate < rank_incumbent
 
     def _root_rank(self, theta) -> tuple[float, float]:
         off_m = 0.0 if self.face is None else float(

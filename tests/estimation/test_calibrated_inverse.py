@@ -126,3 +126,26 @@ def test_the_model_error_is_a_floor_that_grows_with_the_load(description):
         np.testing.assert_allclose(
             CalibratedSolver(floored, SIGMA).variances(1e-6, load_n),
             0.05e-6 ** 2 + (0.01e-6 * load_n) ** 2 + SIGMA ** 2 * 1e-6)
+
+
+def test_a_fit_off_the_face_must_be_much_better_to_displace_one_on_it(description):
+    """A contact cannot be off its face: a fit that puts one there (5 mm past the top edge)
+    wins over one on the face only if its chi2 is lower by more than OFF_FACE_CHI2; between
+    two fits on the face a chi2 lower by ROOT_TIE_CHI2 decides."""
+    from gripper_estimation.calibrated_inverse import OFF_FACE_CHI2, ROOT_TIE_CHI2
+    solver = CalibratedSolver(GaugeSensitivity.nominal(description.beam), SIGMA,
+                              face=FaceExtent.from_params(description.beam))
+    on = np.array([0.3, 0.5, 10.0, 0.0, 0.030, 0.0, 0.020])
+    off = np.array([0.3, 16.0, 10.0, 0.0, 0.045, 0.0, 0.005])
+    other_on = np.array([0.3, 0.6, 10.0, 0.0, 0.031, 0.0, 0.019])
+    cov = np.eye(7)
+
+    def fit(theta, chi2):
+        return theta, cov, chi2
+
+    assert not solver._preferred(fit(off, 10.0 - 0.5 * OFF_FACE_CHI2), fit(on, 10.0))
+    assert solver._preferred(fit(off, 10.0 - 1.5 * OFF_FACE_CHI2), fit(on, 10.0))
+    assert solver._preferred(fit(on, 10.0 + 0.5 * OFF_FACE_CHI2), fit(off, 10.0))
+    assert not solver._preferred(fit(on, 10.0 + 1.5 * OFF_FACE_CHI2), fit(off, 10.0))
+    assert solver._preferred(fit(other_on, 10.0 - 2.0 * ROOT_TIE_CHI2), fit(on, 10.0))
+    assert not solver._preferred(fit(other_on, 10.0 + 2.0 * ROOT_TIE_CHI2), fit(on, 10.0))
