@@ -48,7 +48,14 @@ from gripper_estimation.beam import BeamSections, finger2_force
 from gripper_estimation.estimator import ContactEstimator, ContactEstimatorConfig
 from gripper_estimation.gauge_calibration import fit_sensitivity
 from gripper_estimation.grasp import FingerContactView, GraspClass, GraspConfig, classify_grasp
-from gripper_estimation.inverse import ContactSolver, FaceExtent, full_inverse, model_strains
+from gripper_estimation.inverse import (
+    ContactSolver,
+    FaceExtent,
+    full_inverse,
+    model_strains,
+    model_strains_and_jacobian,
+    weighted_covariance,
+)
 from gripper_estimation.neural import DEFAULT_MODEL_FILE, OneHiddenLayerNetwork, report_network
 from gripper_estimation.train import (
     BENCH_FZ_WEIGHT,
@@ -63,7 +70,7 @@ from gripper_sim.scenario import ObjectSpec, Scenario
 from gripper_sim.sensors import SensorConfig
 from gripper_sim.simulator import Simulator
 
-PARTS = ('exact', 'units', 'cross-check', 'throughput')
+PARTS = ('exact', 'units', 'bound', 'cross-check', 'throughput')
 BANDS_N = [(1.0, 3.0), (3.0, 7.0), (7.0, 15.0), (15.0, 25.0)]
 FULL_SCALE_N = 25.0
 METHODS = ('model', 'decoupled', 'nn')
@@ -231,6 +238,40 @@ def units_benchmark(description, units: int, quick: bool, network_ok: bool) -> N
           f'{len(rows)} scored outputs, {time.perf_counter() - started:.0f} s; calibration: '
           f'{BENCH_LOADS} bench loads per unit ===')
     print_scores(description, config, rows, labels)
+
+
+def information_bound(description, quick: bool) -> None:
+    """The Cramer-Rao bound of the tilted scenarios (and a proper one for reference) on the
+    exact gauge model at the report era's noise over the location window: the smallest
+    stddev any unbiased estimator can have, before model error. F_y reaches the gauges only
+    through eps_4 and eps_8 (F_y / A), and trades against d_y1 - d_y2 (SPEC §6), so its bound
+    is wide; the grasp class of a load near a class threshold is then a matter of chance."""
+    sections = BeamSections.from_params(description.beam)
+    face = FaceExtent.from_params(description.beam)
+    config = ContactEstimatorConfig()
+    window = config.location_filter_samples
+    sigma = np.full(8, SensorConfig.report_era().strain_noise / math.sqrt(window))
+    limit_fraction, limit_min_n = GraspConfig().tangential_fraction, GraspConfig().min_tangential_n
+    print(f'=== Cramer-Rao bound, exact gauge model, report-era noise over the {window}-sample '
+          'window (no model error, no prior) ===')
+    print(f'{"scenario":<34}{"|F_t| N":>8}{"limit N":>8}{"sd F_x":>7}{"sd F_y":>7}'
+          f'{"sd d_x mm":>10}{"sd d_y mm":>10}')
+    for kind, force, spec in scenario_set(quick):
+        if kind not in ('tilted', 'proper') or (kind == 'proper' and spec.contact_offset_m[0]
+                                                != (0.002, 0.006)):
+            continue
+        tangential = (np.multiply(spec.tangential_per_normal, force)
+                      + np.asarray(spec.tangential_force_n))
+        points = np.array(spec.contact_offset_m) + (0.0, face.centre_y_m)
+        theta = np.array([*tangential, force, *points.reshape(-1)])
+        _, jacobian = model_strains_and_jacobian(sections, theta)
+        sd = np.sqrt(np.diag(weighted_covariance(jacobian, sigma)))
+        limit = max(limit_fraction * force, limit_min_n)
+        label = f'{kind} {force:g} N at {spec.contact_offset_m[0]}'
+        print(f'{label:<34}{math.hypot(*tangential):>8.2f}{limit:>8.2f}{sd[0]:>7.2f}'
+              f'{sd[1]:>7.2f}{1e3 * sd[3]:>10.2f}{1e3 * sd[4]:>10.2f}')
+    print('(with F_t = 0 the gauges see F_y only through F_y / A, and at a centred grasp not at '
+          'all to first order: the estimator takes the tangential prior there)\n')
 
 
 def scored_rows(description, scenarios, sensor_config, configs_of, units: int = 0) -> list:
@@ -475,6 +516,8 @@ def main() -> None:
         simulator_benchmark(description, args.quick, network is not None)
     if 'units' in parts and args.units > 0:
         units_benchmark(description, args.units, args.quick, network is not None)
+    if 'bound' in parts:
+        information_bound(description, args.quick)
     if 'cross-check' in parts:
         beam_cross_check(description, network, args.quick)
     if 'throughput' in parts:
