@@ -458,6 +458,18 @@ class ContactEstimator:
             self.config.strain_drift_per_sqrt_s ** 2 * max(self._stamp_s - since, 0.0)
         return noise / (noise + drift)
 
+    def _window_scale(self, n_long: int) -> float:
+        """The variance of the location window's zeroed strain per gauge, in units of one
+        reading's noise: the window's own 1 / n, the zero's (a tare of 200 readings is as
+        noisy as the window itself) and the drift since the zero last followed the gauges.
+        Without the last two the location's stddev claimed a third too little."""
+        zero = self.zero.variance_share if math.isfinite(self.zero.variance_share) else 0.0
+        since = self.zero.followed_s
+        drift = 0.0 if since is None else (
+            (self.config.strain_drift_per_sqrt_s / self.config.strain_sigma) ** 2
+            * max(self._stamp_s - since, 0.0))
+        return 1.0 / n_long + zero + drift
+
     def _face_location(self, location_dxdy) -> np.ndarray:
         return np.array([location_dxdy[0], location_dxdy[1] - self.face.centre_y_m])
 
@@ -549,8 +561,9 @@ class ContactEstimator:
         # the nominal root on this window: the start, then a rival now and then (a young
         # window's root can be the far one, and a warm start would keep it)
         reseed = previous is None or self._samples % CALIBRATED_RESEED_SAMPLES == 0
-        nominal = self.solver.solve(eps_long.tolist(), 1.0 / n_long).theta if reseed else None
-        sol = calibrated.solve(eps_long, 1.0 / n_long,
+        scale = self._window_scale(n_long)
+        nominal = self.solver.solve(eps_long.tolist(), scale).theta if reseed else None
+        sol = calibrated.solve(eps_long, scale,
                                start=nominal if previous is None else None,
                                previous=previous,
                                alternative=nominal if previous is not None else None)
@@ -591,7 +604,7 @@ class ContactEstimator:
         long = eps_long.tolist()
         if solver.front_fit(long, 1.0).force_z_n <= 0.0:  # window just restarted, noisy sample
             return self._no_location_yet(short.force_z_n, holding_sd, short.chi2)
-        sol = solver.solve(long, 1.0 / n_long)
+        sol = solver.solve(long, self._window_scale(n_long))
         fx, fy, _, dx1, dy1, dx2, dy2 = sol.theta
         sd = sol.stddev
         return PairEstimate(

@@ -284,6 +284,8 @@ class ZeroTracker:
         self._startup_free_s = 0.0
         self._startup_last_s: float | None = None
         self.reference_samples = 0   # readings the free reference averages (0: none)
+        # the offsets' noise variance in units of one reading's: 1 / readings averaged
+        self.variance_share = math.inf
 
     @property
     def drift(self) -> np.ndarray:
@@ -325,6 +327,7 @@ class ZeroTracker:
         self.tared_offsets = self.offsets.copy()
         self.followed_s = stamp_s
         self.reference_samples = self._startup_count
+        self.variance_share = 1.0 / self._startup_count
         self.startup_done = self._startup_free_s >= self.config.startup_s
         state = 'the start-up zero' if self.startup_done else 'the provisional start-up zero'
         self.reference = (f'{state} on {self._startup_count} readings to t={stamp_s:.2f} s '
@@ -342,6 +345,7 @@ class ZeroTracker:
         self.followed_s = stamp_s
         self.reference = reference
         self.reference_samples = len(self._window)
+        self.variance_share = 1.0 / len(self._window)
         self.startup_done = True
         return len(self._window)
 
@@ -387,6 +391,9 @@ class ZeroTracker:
             limit = self.config.drift_max_rate_per_s * dt
             step = np.clip(step, -limit, limit)
         self.offsets = self.offsets + step
+        # an exponential average of the readings: its noise settles at gain / (2 - gain)
+        self.variance_share = (gain ** 2 + (1.0 - gain) ** 2 * self.variance_share
+                               if gain < 1.0 else 1.0)
         self.followed_s = stamp_s
 
 

@@ -241,3 +241,24 @@ def test_new_config_bounds_refused(field, value):
 
     with pytest.raises(ValueError, match=field):
         ContactEstimator(replace(ContactEstimatorConfig(), **{field: value}))
+
+
+def test_the_location_stddev_counts_the_tare_noise(sections):
+    """A tare of 200 readings is about as noisy as the 250-sample location window and stays
+    in every estimate until the next zero: over trials each tared afresh on noisy readings,
+    2 stddevs cover 93-99.5 % of the location errors (98 % here; with the window's noise
+    alone, 90 %)."""
+    rng = np.random.default_rng(7)
+    load = strains(sections, loc1=(0.001, 0.030), loc2=(-0.001, 0.020))
+    truths = ((0.001, 0.005), (-0.001, -0.005))  # face-centred
+    inside = []
+    config = ContactEstimatorConfig(strain_sigma=SIGMA, strain_drift_per_sqrt_s=0.0)  # none here
+    for _ in range(40):
+        estimator = ContactEstimator(config)
+        run(estimator, np.zeros(8), rng, count=250, opening_m=0.06)
+        ok, message = estimator.tare()
+        assert ok, message
+        result = run(estimator, load, rng, count=260, start_s=1.0)
+        for finger, truth in zip(result.fingers, truths, strict=True):
+            inside.extend(np.abs(finger.location_m - truth) <= 2.0 * finger.location_stddev_m)
+    assert 0.93 <= np.mean(inside) <= 0.995, np.mean(inside)

@@ -146,3 +146,19 @@ def test_an_undetermined_location_decides_only_when_clear_of_the_edges(face):
     assert GraspConfig(location_confidence_k=math.nan).check() is not None
     k2 = GraspConfig(location_confidence_k=2.0)  # a stricter k refuses the first box
     assert classify_grasp((clear, centre), face, k2, 2.0)[0] == GraspClass.IMPROPER
+
+
+def test_the_zero_knows_how_noisy_it_is():
+    """A tare averages its window: its noise is 1 / n of a reading's; an exponential tracker
+    of gain g settles at g / (2 - g), whatever it started from."""
+    config = TareConfig(window_samples=50, holdoff_s=0.0, free_time_constant_s=0.5)
+    tracker = ZeroTracker(config)
+    assert math.isinf(tracker.variance_share)  # no zero yet
+    for _ in range(50):
+        tracker.record(np.zeros(8))
+    ok, _ = tracker.tare(1.0, (False, False))
+    assert ok and tracker.variance_share == pytest.approx(1.0 / 50)
+    for stamp in np.arange(1.0, 11.0, 0.002):
+        tracker.track(stamp, np.zeros(8), any_contact=False, fast=True)
+    gain = 0.002 / (0.5 + 0.002)
+    assert tracker.variance_share == pytest.approx(gain / (2.0 - gain), rel=1e-3)
