@@ -453,22 +453,22 @@ class ContactEstimator:
         the drift's variance since the zero last followed the gauges: what the normalised
         residuals (noise only) are scaled by before they are judged."""
         noise = self.config.strain_sigma ** 2 / n_short
+        return noise / (noise + self._drift_variance())
+
+    def _drift_variance(self) -> float:
+        """Each gauge's zero drift (a random walk) since the zero last followed the gauges,
+        as a variance (strain^2)."""
         since = self.zero.followed_s
-        drift = 0.0 if since is None else \
+        return 0.0 if since is None else \
             self.config.strain_drift_per_sqrt_s ** 2 * max(self._stamp_s - since, 0.0)
-        return noise / (noise + drift)
 
     def _window_scale(self, n_long: int) -> float:
         """The variance of the location window's zeroed strain per gauge, in units of one
         reading's noise: the window's own 1 / n, the zero's (a tare of 200 readings is as
-        noisy as the window itself) and the drift since the zero last followed the gauges.
-        Without the last two the location's stddev claimed a third too little."""
+        noisy as the 250-sample window, and stays in every estimate until the next zero) and
+        the drift since the zero last followed the gauges."""
         zero = self.zero.variance_share if math.isfinite(self.zero.variance_share) else 0.0
-        since = self.zero.followed_s
-        drift = 0.0 if since is None else (
-            (self.config.strain_drift_per_sqrt_s / self.config.strain_sigma) ** 2
-            * max(self._stamp_s - since, 0.0))
-        return 1.0 / n_long + zero + drift
+        return 1.0 / n_long + zero + self._drift_variance() / self.config.strain_sigma ** 2
 
     def _face_location(self, location_dxdy) -> np.ndarray:
         return np.array([location_dxdy[0], location_dxdy[1] - self.face.centre_y_m])
