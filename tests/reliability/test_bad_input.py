@@ -29,14 +29,8 @@ from gripper_msgs.action import GripperCommand
 from gripper_msgs.msg import ArmatureCommand, GripperState, SensorReadings
 from gripper_msgs.srv import SetForce, SetOpening
 from support.processes import wait_until
-from support.reliability import (
-    DiagnosticsWatch,
-    Gripper,
-    start_controller,
-    start_estimator,
-    start_serial_suite,
-)
-from support.suite import COMMAND_QOS, VirtualDevice
+from support.reliability import DiagnosticsWatch, Gripper, start_serial_suite
+from support.suite import COMMAND_QOS, VirtualDevice, start_controller, start_estimator
 
 pytestmark = pytest.mark.system
 

@@ -23,7 +23,8 @@ from gripper_driver.fault_monitor import SensorFault
 from gripper_driver.safety import VoltageGate
 from gripper_msgs.msg import ArmatureCommand, GripperState, SensorReadings
 from support.processes import wait_until
-from support.reliability import Gripper, Rig, ros_now, start_controller, true_openings
+from support.reliability import Gripper, Rig, ros_now, true_openings
+from support.suite import start_controller
 
 pytestmark = pytest.mark.system
 

@@ -20,7 +20,17 @@ from gripper_msgs.msg import GripperState
 from gripper_msgs.srv import SetForce, SetOpening
 
 from .processes import wait_until
-from .suite import Starting, VirtualDevice, launch_driver, ready_all, sensors, wait_publishing
+from .suite import (
+    Starting,
+    VirtualDevice,
+    launch_controller,
+    launch_driver,
+    launch_estimator,
+    ready_all,
+    sensors,
+    start_controller,
+    start_estimator,
+)
 
 MODES = {v: k for k, v in vars(GripperState).items() if k.isupper() and isinstance(v, int)}
 # The default 'centred' 3 cm bolted object, fingers 2 mm from it.
@@ -49,33 +59,6 @@ def launch_serial_driver(ros, launch, device: VirtualDevice, *driver_params: str
                          namespace: str = '', label: str = 'driver') -> Starting:
     return launch_driver(ros, launch, *SERIAL_DRIVER_PARAMS, f'serial.port:={device.link}',
                          *driver_params, namespace=namespace, label=label)
-
-
-def launch_estimator(ros, launch, namespace: str = '', label: str = 'estimator') -> Starting:
-    ns_args = ['-r', f'__ns:={namespace}'] if namespace else []
-    process = launch('estimator', '--ros-args', *ns_args, label=label)
-    return Starting(process, lambda: ros.wait_ready(
-        process, services=[f'{namespace.rstrip("/")}/tare']))
-
-
-def start_estimator(ros, launch, namespace: str = '', label: str = 'estimator'):
-    return launch_estimator(ros, launch, namespace, label).started()
-
-
-def launch_controller(ros, launch, namespace: str = '', label: str = 'controller') -> Starting:
-    ns_args = ['-r', f'__ns:={namespace}'] if namespace else []
-    process = launch('controller', '--ros-args', *ns_args, label=label)
-    prefix = namespace.rstrip('/')
-
-    def ready() -> None:
-        ros.wait_ready(process, services=[f'{prefix}/set_opening', f'{prefix}/set_force',
-                                          f'{prefix}/stop'])
-        wait_publishing(ros, process, GripperState, f'{prefix}/state')
-    return Starting(process, ready)
-
-
-def start_controller(ros, launch, namespace: str = '', label: str = 'controller'):
-    return launch_controller(ros, launch, namespace, label).started()
 
 
 class DiagnosticsWatch:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from diagnostic_msgs.msg import DiagnosticArray
 
 from gripper_common.qos import COMMAND_QOS
-from gripper_msgs.msg import ArmatureCommand, SensorReadings
+from gripper_msgs.msg import ArmatureCommand, GripperState, SensorReadings
 
 from .processes import ManagedProcess, wait_until
 
@@ -93,21 +93,49 @@ def wait_publishing(ros, process, message_type, topic: str, timeout_s: float = 3
         ros.drop(probe.subscription)
 
 
+def launch_estimator(ros, launch, namespace: str = '', label: str = 'estimator') -> Starting:
+    """Launch ``estimator``; ready once it serves ``tare``."""
+    ns_args = ['-r', f'__ns:={namespace}'] if namespace else []
+    process = launch('estimator', '--ros-args', *ns_args, label=label)
+    return Starting(process, lambda: ros.wait_ready(
+        process, services=[f'{namespace.rstrip("/")}/tare']))
+
+
+def start_estimator(ros, launch, namespace: str = '', label: str = 'estimator'):
+    return launch_estimator(ros, launch, namespace, label).started()
+
+
+def launch_controller(ros, launch, namespace: str = '', label: str = 'controller',
+                      params: tuple[str, ...] = ()) -> Starting:
+    """Launch ``controller`` with ``name:=value`` ``params``; ready once it serves its
+    requests and publishes ``state``."""
+    ns_args = ['-r', f'__ns:={namespace}'] if namespace else []
+    process = launch('controller', '--ros-args', *ns_args,
+                     *(a for p in params for a in ('-p', p)), label=label)
+    prefix = namespace.rstrip('/')
+
+    def ready() -> None:
+        ros.wait_ready(process, services=[f'{prefix}/set_opening', f'{prefix}/set_force',
+                                          f'{prefix}/stop'])
+        wait_publishing(ros, process, GripperState, f'{prefix}/state')
+    return Starting(process, ready)
+
+
+def start_controller(ros, launch, namespace: str = '', label: str = 'controller'):
+    return launch_controller(ros, launch, namespace, label).started()
+
+
 def start_suite(ros, launch, *driver_params: str, namespace: str = '',
                 controller_params: tuple[str, ...] = (), estimator: bool = True):
     """Driver (with ``driver_params``), controller and estimator as processes, launched
-    together; wait for the driver's samples and the controller's services."""
-    prefix = namespace.rstrip('/') if namespace else ''
-    ns_args = ['-r', f'__ns:={namespace}'] if namespace else []
-    driver = launch_driver(ros, launch, *driver_params, namespace=namespace)
-    processes = {}
+    together; wait for each to serve."""
+    startings = {'driver': launch_driver(ros, launch, *driver_params, namespace=namespace)}
     if estimator:
-        processes['estimator'] = launch('estimator', '--ros-args', *ns_args, label='estimator')
-    args = ['--ros-args', *ns_args] + [a for p in controller_params for a in ('-p', p)]
-    processes['controller'] = launch('controller', *args, label='controller')
-    driver.ready()
-    ros.wait_ready(processes['controller'], services=[f'{prefix}/set_opening',
-                                                      f'{prefix}/set_force', f'{prefix}/stop'])
+        startings['estimator'] = launch_estimator(ros, launch, namespace)
+    startings['controller'] = launch_controller(ros, launch, namespace,
+                                                params=controller_params)
+    processes = ready_all(startings)
+    del processes['driver']
     return processes
 
 
