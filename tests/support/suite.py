@@ -39,15 +39,20 @@ def ready_all(startings: dict[str, Starting]) -> dict[str, ManagedProcess]:
     return {name: starting.started() for name, starting in startings.items()}
 
 
-def launch_driver(ros, launch, *params: str, namespace: str = '',
-                  label: str = 'driver') -> Starting:
-    """Launch ``driver`` with ``name:=value`` parameters; ready once it publishes sensors."""
+def ros_args(namespace: str = '', params=()) -> list[str]:
+    """A node's command line: ``--ros-args``, the namespace remap, ``-p`` per ``name:=value``."""
     args = ['--ros-args']
     if namespace:
         args += ['-r', f'__ns:={namespace}']
     for param in params:
         args += ['-p', param]
-    process = launch('driver', *args, label=label)
+    return args
+
+
+def launch_driver(ros, launch, *params: str, namespace: str = '',
+                  label: str = 'driver') -> Starting:
+    """Launch ``driver`` with ``name:=value`` parameters; ready once it publishes sensors."""
+    process = launch('driver', *ros_args(namespace, params), label=label)
     prefix = namespace.rstrip('/') if namespace else ''
 
     def ready() -> None:
@@ -95,8 +100,7 @@ def wait_publishing(ros, process, message_type, topic: str, timeout_s: float = 3
 
 def launch_estimator(ros, launch, namespace: str = '', label: str = 'estimator') -> Starting:
     """Launch ``estimator``; ready once it serves ``tare``."""
-    ns_args = ['-r', f'__ns:={namespace}'] if namespace else []
-    process = launch('estimator', '--ros-args', *ns_args, label=label)
+    process = launch('estimator', *ros_args(namespace), label=label)
     return Starting(process, lambda: ros.wait_ready(
         process, services=[f'{namespace.rstrip("/")}/tare']))
 
@@ -109,9 +113,7 @@ def launch_controller(ros, launch, namespace: str = '', label: str = 'controller
                       params: tuple[str, ...] = ()) -> Starting:
     """Launch ``controller`` with ``name:=value`` ``params``; ready once it serves its
     requests and publishes ``state``."""
-    ns_args = ['-r', f'__ns:={namespace}'] if namespace else []
-    process = launch('controller', '--ros-args', *ns_args,
-                     *(a for p in params for a in ('-p', p)), label=label)
+    process = launch('controller', *ros_args(namespace, params), label=label)
     prefix = namespace.rstrip('/')
 
     def ready() -> None:
