@@ -57,6 +57,7 @@ from gripper_estimation.inverse import (
     weighted_covariance,
 )
 from gripper_estimation.neural import DEFAULT_MODEL_FILE, OneHiddenLayerNetwork, report_network
+from gripper_estimation.tare import TareConfig
 from gripper_estimation.train import (
     BENCH_FZ_WEIGHT,
     bench_training_data,
@@ -241,37 +242,80 @@ def units_benchmark(description, units: int, quick: bool, network_ok: bool) -> N
 
 
 def information_bound(description, quick: bool) -> None:
-    """The Cramer-Rao bound of the tilted scenarios (and a proper one for reference) on the
-    exact gauge model at the report era's noise over the location window: the smallest
-    stddev any unbiased estimator can have, before model error. F_y reaches the gauges only
-    through eps_4 and eps_8 (F_y / A), and trades against d_y1 - d_y2 (SPEC §6), so its bound
-    is wide; the grasp class of a load near a class threshold is then a matter of chance."""
+    """The Cramer-Rao bound of the scenario set on the exact gauge model at the report era's
+    noise over the location window: the smallest stddev any unbiased estimator can have,
+    before model error, and the grasp class such an ideal estimator would give (its
+    estimates drawn from N(truth, bound), the tangential force counted when its Mahalanobis
+    distance from zero exceeds the estimator's significance k, the point location deciding
+    the edges). F_y reaches the gauges only through eps_4 and eps_8 (F_y / A), and trades
+    against d_y1 - d_y2 (SPEC §6), so its bound is wide; a load near a class threshold
+    (an edge margin, the tilt limit) is then classified by chance. The set's mean of the
+    ideal class is a ceiling for any estimator on these gauges: on proper and edge grasps
+    the ideal estimator is told F_t = 0 (an oracle: the real one must test for it), one-finger
+    cases are counted right."""
     sections = BeamSections.from_params(description.beam)
     face = FaceExtent.from_params(description.beam)
     config = ContactEstimatorConfig()
+    grasp_config = GraspConfig()
     window = config.location_filter_samples
-    sigma = np.full(8, SensorConfig.report_era().strain_noise / math.sqrt(window))
-    limit_fraction, limit_min_n = GraspConfig().tangential_fraction, GraspConfig().min_tangential_n
+    tare_readings = TareConfig().window_samples
+    noise = SensorConfig.report_era().strain_noise
+    sigma = np.full(8, noise / math.sqrt(window))
+    sigma_tared = np.full(8, noise * math.sqrt(1.0 / window + 1.0 / tare_readings))
+    limit_fraction, limit_min_n = grasp_config.tangential_fraction, grasp_config.min_tangential_n
+    rng = np.random.default_rng(7)
+    draws = 4000
     print(f'=== Cramer-Rao bound, exact gauge model, report-era noise over the {window}-sample '
-          'window (no model error, no prior) ===')
-    print(f'{"scenario":<34}{"|F_t| N":>8}{"limit N":>8}{"sd F_x":>7}{"sd F_y":>7}'
-          f'{"sd d_x mm":>10}{"sd d_y mm":>10}')
+          'window (no model error, no zero error; F_t = 0 given on proper and edge grasps) ===')
+    print(f'{"scenario":<42}{"|F_t| N":>8}{"limit N":>8}{"sd F_x":>7}{"sd F_y":>7}'
+          f'{"sd d_x mm":>10}{"sd d_y mm":>10}{"ideal %":>8}{"tared %":>8}')
+    ideal, ideal_tared = [], []
     for kind, force, spec in scenario_set(quick):
-        if kind not in ('tilted', 'proper') or (kind == 'proper' and spec.contact_offset_m[0]
-                                                != (0.002, 0.006)):
+        if kind == 'one finger':
+            ideal.append(1.0)
+            ideal_tared.append(1.0)
             continue
         tangential = (np.multiply(spec.tangential_per_normal, force)
                       + np.asarray(spec.tangential_force_n))
         points = np.array(spec.contact_offset_m) + (0.0, face.centre_y_m)
         theta = np.array([*tangential, force, *points.reshape(-1)])
         _, jacobian = model_strains_and_jacobian(sections, theta)
-        sd = np.sqrt(np.diag(weighted_covariance(jacobian, sigma)))
+        free = slice(0, 7) if kind == 'tilted' else slice(2, 7)  # F_t = 0 known: an oracle
+        shares = []
+        for strain_sigma in (sigma, sigma_tared):
+            covariance = np.zeros((7, 7))
+            covariance[free, free] = weighted_covariance(jacobian[:, free], strain_sigma)
+            shares.append(ideal_class_share(face, grasp_config, theta, covariance,
+                                            config.tangential_significance_k, rng, draws))
+            if strain_sigma is sigma:
+                sd = np.sqrt(np.diag(covariance))
+        ideal.append(shares[0])
+        ideal_tared.append(shares[1])
         limit = max(limit_fraction * force, limit_min_n)
         label = f'{kind} {force:g} N at {spec.contact_offset_m[0]}'
-        print(f'{label:<34}{math.hypot(*tangential):>8.2f}{limit:>8.2f}{sd[0]:>7.2f}'
-              f'{sd[1]:>7.2f}{1e3 * sd[3]:>10.2f}{1e3 * sd[4]:>10.2f}')
-    print('(with F_t = 0 the gauges see F_y only through F_y / A, and at a centred grasp not at '
-          'all to first order: the estimator takes the tangential prior there)\n')
+        print(f'{label:<42}{math.hypot(*tangential):>8.2f}{limit:>8.2f}{sd[0]:>7.2f}'
+              f'{sd[1]:>7.2f}{1e3 * sd[3]:>10.2f}{1e3 * sd[4]:>10.2f}{100 * shares[0]:>8.1f}'
+              f'{100 * shares[1]:>8.1f}')
+    print(f'ideal class over the set: {100 * np.mean(ideal):.1f} % on the window alone, '
+          f'{100 * np.mean(ideal_tared):.1f} % with the zero of a {tare_readings}-reading tare '
+          "(\"tared\"; the benchmark's estimators are tared so): the ceiling of the units' "
+          'class figure on these gauges at this noise, before model error')
+    print()
+
+
+def ideal_class_share(face, grasp_config, theta, covariance, significance_k, rng,
+                      draws: int) -> float:
+    """The share of draws from N(theta, covariance) whose grasp class is the truth's."""
+    truth = grasp_classes(face, grasp_config, theta[None, :3], to_face(theta[None], face),
+                          theta[None, 2], np.ones((1, 2), bool))[0]
+    estimates = rng.multivariate_normal(theta, covariance, size=draws, method='eigh')
+    tangential_inverse = np.linalg.pinv(covariance[:2, :2])
+    distance = np.sqrt(np.einsum('ni,ij,nj->n', estimates[:, :2], tangential_inverse,
+                                 estimates[:, :2]))
+    classes = grasp_classes(face, grasp_config, estimates[:, :3], to_face(estimates, face),
+                            estimates[:, 2], np.ones((draws, 2), bool),
+                            significant=distance > significance_k)
+    return float(np.mean(classes == truth))
 
 
 def scored_rows(description, scenarios, sensor_config, configs_of, units: int = 0) -> list:
