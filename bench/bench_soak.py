@@ -73,7 +73,7 @@ from gripper_msgs.srv import SetForce, SetOpening
 from support.processes import Launcher, wait_until
 from support.ros_client import RosClient
 from support.safety_monitor import SafetyMonitor
-from support.suite import VirtualDevice, start_suite
+from support.suite import VirtualDevice, start_composed, start_suite
 
 BENCH = pathlib.Path(__file__).resolve().parent
 BASELINE_NS = '/baseline'
@@ -120,6 +120,7 @@ class SuiteSpec:
     scenario: str = 'centred'
     initial_opening_m: float = 0.034
     loaded: bool = True            # the scripted load drives this suite
+    composed: bool = False         # driver, estimator and controller as one process
 
 
 @dataclass
@@ -209,7 +210,8 @@ class Suite:
         else:
             params = ['backend:=sim', f'sim.scenario:={spec.scenario}',
                       f'sim.initial_opening_m:={spec.initial_opening_m!r}', rate]
-        start_suite(self.ros, self.launch, *params, namespace=spec.namespace)
+        start = start_composed if spec.composed else start_suite
+        start(self.ros, self.launch, *params, namespace=spec.namespace)
         wait_until(lambda: self.observed.latest_state is not None and
                    self.observed.latest_state.mode == GripperState.IDLE and
                    math.isfinite(self.observed.latest_state.opening), 30.0,
@@ -484,7 +486,8 @@ def per_sample_rows(figures: list[dict], diagnostics: Diagnostics, resources: di
               _delays_ms(diagnostics, relay))]
     for f in figures:
         samples_hz = f['driver_rate_hz']
-        cases.append((f['namespace'], samples_hz, f['resources'], 'controller',
+        stepper = 'composed' if f['spec'].composed else 'controller'
+        cases.append((f['namespace'], samples_hz, f['resources'], stepper,
                       f['control_rate_hz_diag'] / samples_hz,
                       _delays_ms(diagnostics, f'{f["namespace"].rstrip("/")}/gripper_controller: '
                                               'controller')))
@@ -497,6 +500,10 @@ def per_sample_rows(figures: list[dict], diagnostics: Diagnostics, resources: di
             rows.append([ns, name, f'{samples_hz:.1f}', f'{cpu_us:.0f}',
                          f'{cpu_us / relay_us:.2f}', f'{100.0 * stepped:.2f}' if mine else '',
                          *([f'{v:.2f}' for v in delays] if mine else ['', '', ''])])
+        if ns != BASELINE_NS:
+            total = sum(r['cpu_percent'] for r in processes.values())
+            rows.append([ns, f'whole suite: {total / 100:.2f} cores', f'{samples_hz:.1f}',
+                         f'{total * 1e4 / samples_hz:.0f}', '', '', '', '', ''])
     return rows
 
 
@@ -597,15 +604,21 @@ def main(argv: list[str] | None = None) -> None:
                         help='/left (loaded) and /right (idle) side by side, crosstalk checks')
     parser.add_argument('--sample-period', type=float, default=2.0, help='RSS sampling, s')
     parser.add_argument('--domain-id', type=int, default=95)
+    parser.add_argument('--composed', action='store_true',
+                        help='driver, estimator and controller as nodes of one process '
+                             '(ros2 run gripper_bringup composed)')
     parser.add_argument('--baseline', action='store_true',
                         help='also run the bare publisher and relay, print the per-sample table')
     args = parser.parse_args(argv)
     setup_environment(args.domain_id)
     if args.two_namespaces:
-        specs = [SuiteSpec('/left', args.backend, args.rate_hz, 'centred', 0.034, True),
-                 SuiteSpec('/right', args.backend, args.rate_hz, 'none', 0.06, False)]
+        specs = [SuiteSpec('/left', args.backend, args.rate_hz, 'centred', 0.034, True,
+                           args.composed),
+                 SuiteSpec('/right', args.backend, args.rate_hz, 'none', 0.06, False,
+                           args.composed)]
     else:
-        specs = [SuiteSpec(args.namespace, args.backend, args.rate_hz)]
+        specs = [SuiteSpec(args.namespace, args.backend, args.rate_hz,
+                           composed=args.composed)]
     ros = RosClient('bench_soak')
     launch = Launcher()
     result = None

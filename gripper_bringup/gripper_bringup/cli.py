@@ -42,6 +42,9 @@ def build_parser() -> argparse.ArgumentParser:
     up.add_argument('--params', help='ROS params YAML for all nodes')
     up.add_argument('--scenario', default='centred', help='simulated object (default centred)')
     up.add_argument('--rate-hz', type=finite_float, help='sensor rate (default 500)')
+    up.add_argument('--composed', action='store_true',
+                    help='driver, estimator and controller as nodes of one process (fewer '
+                         'cores; a crash of one ends all three)')
     opening = commands.add_parser('set-opening', help='move to an opening (m)')
     opening.add_argument('opening', type=finite_float)
     force = commands.add_parser('set-force', help='close and hold a force (N) or a level')
@@ -81,7 +84,7 @@ def main(argv: list[str] | None = None) -> None:
         from gripper_bringup.process_group import SuiteOptions, run_suite
         options = SuiteOptions(backend=args.backend, port=args.port, namespace=args.namespace,
                                params_file=args.params, scenario=args.scenario,
-                               rate_hz=args.rate_hz)
+                               rate_hz=args.rate_hz, composed=args.composed)
         if args.backend == 'serial' and not args.port:
             parser.error('--backend serial needs --port DEV')
         sys.exit(run_suite(options))

@@ -42,6 +42,7 @@ class SuiteOptions:
     scenario: str = 'centred'
     rate_hz: float | None = None
     extra_driver_params: list[str] = field(default_factory=list)
+    composed: bool = False            # driver, estimator, controller as one process
 
 
 def _bin(name: str) -> str:
@@ -76,6 +77,9 @@ def suite_processes(options: SuiteOptions, workdir: str) -> list[ProcessSpec]:
     else:
         raise ValueError(f'unknown backend {options.backend!r}: use virtual, sim or serial')
     param_args = [arg for param in driver_params for arg in ('-p', param)]
+    if options.composed:   # the driver's parameters reach the other two, which ignore them
+        specs.append(ProcessSpec('composed', [_bin('composed'), *ros_args, *param_args]))
+        return specs
     specs.append(ProcessSpec('driver', [_bin('driver'), *ros_args, *param_args]))
     specs.append(ProcessSpec('estimator', [_bin('estimator'), *ros_args]))
     specs.append(ProcessSpec('controller', [_bin('controller'), *ros_args]))

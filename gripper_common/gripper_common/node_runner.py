@@ -17,6 +17,9 @@ Measured with a listening process: refused drivers that stayed on its graph for 
 10 with a bare exit, 1 of 16 with the node destroyed first (one born a few tenths of a second
 before may not know its peers yet). A stop by signal ends it with 0.
 
+``run_nodes`` runs several nodes so, on one context and one executor: the suite's
+driver, estimator and controller as one process (``ros2 run gripper_bringup composed``).
+
 The executor is rclpy's C++ ``EventsExecutor`` (rclpy.experimental) unless the environment
 variable ``GRIPPER_EXECUTOR`` says ``single`` (rclpy's Python SingleThreadedExecutor).
 Measured with ``bench/bench_soak.py --baseline`` (README, Load and soak: per sample): the
@@ -28,7 +31,7 @@ from __future__ import annotations
 
 import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import rclpy
 from rclpy.executors import (
@@ -74,6 +77,13 @@ def executor_factory() -> Callable[[], Executor]:
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     """Run one node in this process; return the process exit code."""
+    return run_nodes([factory], args)
+
+
+def run_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None = None) -> int:
+    """Run the nodes ``factories`` build, in that order, on one context and one executor
+    (composition: one process, one DDS participant, the nodes' names and topics unchanged);
+    return the process exit code. Torn down in reverse order of building."""
     try:
         make_executor = executor_factory()
     except ValueError as error:
@@ -82,12 +92,14 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     use_suite_transport()
     with StopSignals() as stop:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-        node: Node | None = None
+        nodes: list[Node] = []
         executor: Executor | None = None
         try:
-            node = factory()
+            for factory in factories:
+                nodes.append(factory())
             executor = make_executor()
-            executor.add_node(node)
+            for node in nodes:
+                executor.add_node(node)
             while not stop.requested:
                 executor.spin_once(timeout_sec=SPIN_PERIOD_S)
         except ParameterError as error:
@@ -95,6 +107,8 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
             sys.stderr.flush()
             sys.stdout.flush()
             half_built = _node_raising(error)
+            for node in reversed(nodes):
+                node.destroy_node()
             if half_built is not None:
                 # rclpy's own teardown (the subclass's needs what its constructor never set);
                 # the last node of the context: the participant leaves the graph
@@ -105,7 +119,7 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
         finally:
             if executor is not None:
                 executor.shutdown()
-            if node is not None:
+            for node in reversed(nodes):
                 node.destroy_node()
             rclpy.try_shutdown()
     return 0

@@ -156,7 +156,10 @@ class ControllerNode(Node):
         self._on_sample_step = self.parameters['control_rate_hz'] == 0.0
         self.create_subscription(SensorReadings, 'sensors', self._on_sensors,
                                  LATEST_SAMPLE_QOS)
-        self.create_subscription(ContactEstimate, 'contact', self._on_contact, LATEST_SAMPLE_QOS)
+        # Only its arrival is watched: taken serialized (raw), a ContactEstimate costs no
+        # Python message at all (a deserialized one built two FingerContacts per sample).
+        self.create_subscription(ContactEstimate, 'contact', self._on_contact, LATEST_SAMPLE_QOS,
+                                 raw=True)
         self.create_service(SetOpening, 'set_opening', self._on_set_opening)
         self.create_service(SetForce, 'set_force', self._on_set_force)
         self.create_service(Trigger, 'stop', self._on_stop)
@@ -193,7 +196,7 @@ class ControllerNode(Node):
         if self._on_sample_step:
             self._step()
 
-    def _on_contact(self, message: ContactEstimate) -> None:
+    def _on_contact(self, _serialized: bytes) -> None:
         self._contact_s = time.monotonic()
 
     def _reply(self, response, reply: Reply):

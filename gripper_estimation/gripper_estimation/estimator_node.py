@@ -343,7 +343,10 @@ class EstimatorNode(Node):
         self._rates.count('estimate')
         frames = (self.parameters['finger1_frame_id'], self.parameters['finger2_frame_id'])
         self._publish_markers(estimate, frames)
-        if result is not None and result.valid:
+        # The wrenches are filled only for a listener: at 500 Hz filling two unheard
+        # WrenchStamped cost 8 % of the node's CPU (py-spy), and a subscription count is 1 us.
+        if result is not None and result.valid and any(
+                publisher.get_subscription_count() for publisher in self.wrench_pubs):
             for publisher, wrench in zip(
                     self.wrench_pubs, wrench_messages(result, message.header.stamp, frames,
                                                       into=self._wrenches_out),

@@ -4,7 +4,7 @@ from __future__ import annotations
 import pathlib
 import sys
 
-from gripper_bringup.process_group import ProcessGroup, ProcessSpec
+from gripper_bringup.process_group import ProcessGroup, ProcessSpec, SuiteOptions, suite_processes
 
 # Logs "<name> interrupted <t>" on SIGINT, takes 0.3 s to tear down, logs "<name> exited <t>".
 PROGRAM = '''
@@ -43,3 +43,16 @@ def test_nodes_are_stopped_together_and_the_device_after_them(tmp_path: pathlib.
         min(events[(n, 'exited')] for n in nodes), 'the nodes were interrupted together'
     assert events[('device', 'interrupted')] >= max(events[(n, 'exited')] for n in nodes)
     assert all(process.poll() == 0 for process in group.processes.values())
+
+
+def test_composed_suite_is_one_process_with_the_drivers_parameters(tmp_path: pathlib.Path):
+    separate = suite_processes(SuiteOptions(rate_hz=1000.0), str(tmp_path))
+    composed = suite_processes(SuiteOptions(rate_hz=1000.0, composed=True), str(tmp_path))
+    assert [s.name for s in separate] == ['virtual_device', 'driver', 'estimator', 'controller']
+    assert [s.name for s in composed] == ['virtual_device', 'composed']
+    driver, one = separate[1].argv, composed[1].argv
+    assert pathlib.Path(one[0]).name == 'composed'
+    # the same ROS arguments as the driver's: namespace, backend, port, rate
+    assert one[1:] == driver[1:]
+    assert 'serial.port:=' + str(tmp_path / 'gripper_tty') in one
+    assert 'rate_hz:=1000.0' in one

@@ -141,6 +141,23 @@ def start_suite(ros, launch, *driver_params: str, namespace: str = '',
     return processes
 
 
+def start_composed(ros, launch, *driver_params: str, namespace: str = '',
+                   controller_params: tuple[str, ...] = (), label: str = 'composed'):
+    """The driver, estimator and controller as nodes of one process (``composed``), with
+    the parameters of both given to all three; wait until they serve as :func:`start_suite`
+    does. Returns ``{label: process}``."""
+    process = launch('composed', *ros_args(namespace, (*driver_params, *controller_params)),
+                     label=label)
+    prefix = namespace.rstrip('/') if namespace else ''
+    ros.wait_ready(process, nodes=[f'{prefix}/{name}' for name in
+                                   ('gripper_driver', 'contact_estimator', 'gripper_controller')],
+                   services=[f'{prefix}/tare', f'{prefix}/set_opening', f'{prefix}/set_force',
+                             f'{prefix}/stop'])
+    wait_publishing(ros, process, SensorReadings, f'{prefix}/sensors')
+    wait_publishing(ros, process, GripperState, f'{prefix}/state')
+    return {label: process}
+
+
 class VirtualDevice:
     """A running ``virtual_device`` with its pty link and control socket."""
 
