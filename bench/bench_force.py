@@ -2,7 +2,10 @@
 
 Contact stiffness 1e5, 1e6 and 5e6 N/m; the centred bolted object and the loose off-centre
 one (gripper_sim scenarios), both 3 cm wide, starting 6 mm open of it, default plant and
-sensors, 500 Hz. The controller is told the expected width (SetForce.expected_width).
+sensors, 500 Hz. The controller is told the expected width (SetForce.expected_width); the
+"no width" rows are not told it and start 1 mm open of the object: they close at the search
+speed derived for the target (gripper_control.modes.ControllerConfig.search_speed_for_m_per_s:
+17, 44 and 92 um/s for 5, 12 and 25 N), so their settle time is mostly that 1 mm.
 Figures from the simulator's ground truth holding force (mean of the two fingers' F_z):
 
 - overshoot %: (peak - target) / target, 0 if the force never exceeds the target;
@@ -36,6 +39,7 @@ from support.closed_loop import ClosedLoop
 
 WIDTH_M = 0.03
 START_M = 0.036
+SEARCH_START_M = 0.031   # the no-width cases start 1 mm open of the object
 OVERSHOOT_GOAL = 0.10
 BASELINE_KP_V_PER_N = 0.5
 CONTACT_N = 2.0
@@ -73,9 +77,10 @@ class FullSpeedThenP:
         return BaselineResult(min(max(u, -self.u_max), self.u_max))
 
 
-def make_sim(description, scenario: str, stiffness: float, seed: int = 0) -> Simulator:
+def make_sim(description, scenario: str, stiffness: float, seed: int = 0,
+             start_m: float = START_M) -> Simulator:
     sc = load_scenario(scenario)
-    sc = dataclasses.replace(sc, initial_opening_m=START_M, object=dataclasses.replace(
+    sc = dataclasses.replace(sc, initial_opening_m=start_m, object=dataclasses.replace(
         sc.object, contact_stiffness_n_per_m=stiffness))
     return Simulator(description, sc, seed=seed)
 
@@ -96,15 +101,24 @@ def evaluate(force: np.ndarray, time_s: np.ndarray, target: float) -> dict:
             'settle': settle, 'error': abs(final - target), 'crossings': crossings}
 
 
-def run_controller(description, scenario, stiffness, target) -> dict:
-    sim = make_sim(description, scenario, stiffness)
+def run_controller(description, scenario, stiffness, target, width_m=WIDTH_M) -> dict:
+    """The controller told the width (``width_m``), or not (None: it searches, from
+    SEARCH_START_M: a search closes at tens of um/s)."""
+    start_m = START_M if width_m is not None else SEARCH_START_M
+    sim = make_sim(description, scenario, stiffness, start_m=start_m)
     loop = ClosedLoop(sim)
     for _ in range(5):
         loop.step()
     t0 = sim.time_s
     loop.trace = type(loop.trace)()
-    assert loop.controller.set_force(target, expected_width_m=WIDTH_M).success
-    loop.run(15.0, until=lambda r: r.state.mode == Mode.HOLDING, settle_s=1.0)
+    assert loop.controller.set_force(target, expected_width_m=width_m).success
+    search_s = 0.0
+    if width_m is None:   # the search covers the START_M - WIDTH_M gap at its own speed
+        speed = loop.controller.config.search_speed_for_m_per_s(
+            target, loop.controller.model.reflected_mass_kg)
+        search_s = (start_m - WIDTH_M) / speed
+    loop.run(15.0 + 1.5 * search_s, until=lambda r: r.state.mode == Mode.HOLDING,
+             settle_s=1.0)
     a = loop.trace.arrays()
     result = evaluate(a['force_n'].mean(axis=1), a['time_s'] - t0, target)
     result['mode'] = loop.last.state.mode.name
@@ -137,7 +151,10 @@ def main() -> None:
               f'{"settle s":>8} {"error N":>7} {"goal N":>6} {"cross":>5}  {"end mode":13} verdict')
     print(header)
     print('-' * len(header))
-    for name, runner in (('controller', run_controller), ('full+P', run_baseline)):
+    def searching(description, scenario, stiffness, target):
+        return run_controller(description, scenario, stiffness, target, width_m=None)
+    for name, runner in (('controller', run_controller), ('no width', searching),
+                         ('full+P', run_baseline)):
         for scenario in scenarios:
             for k in stiffnesses:
                 for target in targets:

@@ -1,13 +1,16 @@
 """Positioning benchmark (printed, not asserted): time-optimal controller vs a tuned PID.
 
 Moves of 0.5, 1, 2, 5 and 7 cm (closing from the open end stop, nothing between the fingers)
-on the ideal plant (the report's model) and the default plant (friction, backlash), with the
-default sensors (potentiometer noise 0.5 count, 500 Hz). Per move: settle time / T* (SPEC §4),
-overshoot and final error, all from the simulator's ground truth.
+on the ideal plant (the report's model), the default plant (friction, backlash), both with
+the default sensors (potentiometer noise 0.5 count, 500 Hz), and the default plant with 20 ms
+from a sample to the controller and 30 % of the samples lost (the voltage then stays as last
+commanded). Per move, from the simulator's ground truth: settle time / T* (SPEC §4), overshoot,
+final error, the sign changes of the voltage (|V| < 0.05 V is no sign) and where braking
+began (the first sample at braking voltage: its distance to the target, beside the
+minimum-time switching distance d_brake(w) from the speed the fingers then had).
 
-Settle time: the first time after which the true opening stays within SETTLE_BAND_M of its
-final value and within the 0.5 mm tolerance of the target (the band is below one 0.069 mm
-potentiometer count, so creeping after the controller stops counts against it).
+Settle time: the first time after which the true opening stays within SETTLE_BAND_M (0.1 mm)
+of the target.
 
 Baseline: a PID on the measured opening (derivative on the driver's filtered rate), clamped at
 the same 24 V, tuned by a grid search on the default plant for the minimum mean settle time
@@ -28,16 +31,18 @@ import numpy as np
 from common import REPO  # noqa: F401 (puts tests/ on sys.path, for support.closed_loop)
 
 from gripper_control.controller import GripperController
-from gripper_control.time_optimal import minimum_time_s
+from gripper_control.time_optimal import PlantModel, braking_distance_m, minimum_time_s
 from gripper_description.description import GripperDescription
 from gripper_sim.scenario import load_scenario
 from gripper_sim.simulator import Simulator
 from support.closed_loop import ClosedLoop
 
-SETTLE_BAND_M = 0.05e-3
+SETTLE_BAND_M = 0.1e-3
+ZERO_V = 0.05        # |V| below this counts as no sign (the ramp passes 0 V)
 TOLERANCE_M = 0.5e-3
 GOALS = {'ideal': 1.03, 'default': 1.10}
 OVERSHOOT_GOAL_M = 0.1e-3
+SWITCH_GOAL_M = 0.05e-3
 
 
 @dataclass
@@ -71,11 +76,13 @@ class Pid:
         return PidResult(min(max(u, -self.u_max), self.u_max))
 
 
-def run_move(controller_factory, distance_m: float, ideal: bool, seed: int = 0) -> dict:
+def run_move(controller_factory, distance_m: float, ideal: bool, seed: int = 0,
+             delay_samples: int = 0, loss_probability: float = 0.0) -> dict:
     description = GripperDescription.default()
     sim = Simulator(description, load_scenario('none'), ideal=ideal, seed=seed)
     controller = controller_factory(description)
-    loop = ClosedLoop(sim, controller)
+    loop = ClosedLoop(sim, controller, delay_samples=delay_samples,
+                      loss_probability=loss_probability, loss_seed=seed)
     for _ in range(10):
         loop.step()
     start = sim.truth.opening_m
@@ -88,14 +95,38 @@ def run_move(controller_factory, distance_m: float, ideal: bool, seed: int = 0) 
     a = loop.trace.arrays()
     t = a['time_s'] - t0
     x = a['opening_m']
+    v = a['voltage_v']
     final = x[-1]
     overshoot = max(0.0, float(np.max(target - x)))   # closing move: beyond = below target
-    outside = (np.abs(x - final) > SETTLE_BAND_M) | (np.abs(x - target) > TOLERANCE_M)
-    idx = np.flatnonzero(outside)
+    idx = np.flatnonzero(np.abs(x - target) > SETTLE_BAND_M)
     settle = float(t[idx[-1] + 1]) if idx.size and idx[-1] + 1 < t.size else (
         math.inf if idx.size else 0.0)
+    signs = np.sign(v[np.abs(v) > ZERO_V])
+    braking = np.flatnonzero(v > ZERO_V)               # a closing move brakes at V > 0
+    switch = float(x[braking[0]] - target) if braking.size else math.nan
+    optimum = braking_distance_m(controller_model(description), float(
+        -a['velocity_m_per_s'][braking[0] - 1])) if braking.size else math.nan
     return {'t_star': t_star, 'settle': settle, 'ratio': settle / t_star,
-            'overshoot': overshoot, 'final': abs(final - target)}
+            'overshoot': overshoot, 'final': abs(final - target),
+            'changes': int(np.sum(signs[1:] != signs[:-1])), 'switch': switch,
+            'optimum': optimum}
+
+
+def meets(plant: str, r: dict) -> bool:
+    """The issue's goals for a move on ``plant`` (ideal, default, or latency and loss)."""
+    if plant == 'ideal':
+        return (r['ratio'] <= GOALS['ideal'] and r['changes'] == 1
+                and abs(r['switch'] - r['optimum']) <= SWITCH_GOAL_M
+                and r['overshoot'] <= OVERSHOOT_GOAL_M)
+    if plant == 'default':
+        return (r['ratio'] <= GOALS['default'] and r['changes'] <= 2
+                and r['overshoot'] <= OVERSHOOT_GOAL_M)
+    return r['final'] <= TOLERANCE_M
+
+
+def controller_model(description):
+    """The report's plant (c1, c2, U) for the minimum-time switching distance."""
+    return PlantModel.from_description(description)
 
 
 def time_optimal(description):
@@ -136,23 +167,29 @@ def main() -> None:
         'time-optimal': time_optimal,
         'PID': lambda d: Pid(kp, kd, ki, d.motor.max_voltage_v),
     }
-    print(f'settle band {SETTLE_BAND_M * 1e3:.2f} mm around the final opening; goals: settle '
-          f'<= {GOALS["ideal"]} T* (ideal), <= {GOALS["default"]} T* (default); overshoot <= '
-          f'{OVERSHOOT_GOAL_M * 1e3:.1f} mm; final error <= {TOLERANCE_M * 1e3:.1f} mm')
-    header = (f'{"plant":8} {"controller":13} {"move cm":>7} {"T* s":>6} {"settle s":>8} '
-              f'{"/T*":>6} {"goal":>5} {"over mm":>8} {"final mm":>8}  verdict')
+    print(f'settle: the opening within {SETTLE_BAND_M * 1e3:.1f} mm of the target from then '
+          f'on; goals: settle <= {GOALS["ideal"]} T* (ideal), <= {GOALS["default"]} T* '
+          f'(default); overshoot <= {OVERSHOOT_GOAL_M * 1e3:.1f} mm; sign changes of the '
+          f'voltage 1 (ideal), <= 2 (default); switch (first braking sample) within 0.05 mm of '
+          f'the minimum-time distance from the speed then (ideal); final error <= '
+          f'{TOLERANCE_M * 1e3:.1f} mm')
+    header = (f'{"plant":18} {"controller":13} {"move cm":>7} {"T* s":>6} {"settle s":>8} '
+              f'{"/T*":>6} {"over mm":>8} {"final mm":>8} {"changes":>7} {"switch mm":>9} '
+              f'{"opt mm":>6}  verdict')
     print(header)
     print('-' * len(header))
-    for plant in ('ideal', 'default'):
+    plants = (('ideal', {'ideal': True}), ('default', {'ideal': False}),
+              ('20 ms, 30 % lost', {'ideal': False, 'delay_samples': 10,
+                                    'loss_probability': 0.3}))
+    for plant, options in plants:
         for name, factory in controllers.items():
             for dist in distances:
-                r = run_move(factory, dist, ideal=plant == 'ideal')
-                ok = (r['ratio'] <= GOALS[plant] and r['overshoot'] <= OVERSHOOT_GOAL_M
-                      and r['final'] <= TOLERANCE_M)
-                print(f'{plant:8} {name:13} {dist * 100:7.1f} {r["t_star"]:6.2f} '
-                      f'{r["settle"]:8.3f} {r["ratio"]:6.3f} {GOALS[plant]:5.2f} '
-                      f'{r["overshoot"] * 1e3:8.3f} {r["final"] * 1e3:8.3f}  '
-                      f'{"meets" if ok else "MISSES"}')
+                r = run_move(factory, dist, **options)
+                ok = meets(plant, r)
+                print(f'{plant:18} {name:13} {dist * 100:7.1f} {r["t_star"]:6.2f} '
+                      f'{r["settle"]:8.3f} {r["ratio"]:6.3f} {r["overshoot"] * 1e3:8.3f} '
+                      f'{r["final"] * 1e3:8.3f} {r["changes"]:7d} {r["switch"] * 1e3:9.3f} '
+                      f'{r["optimum"] * 1e3:6.3f}  {"meets" if ok else "MISSES"}')
     print(f'wall time {time.time() - wall:.1f} s')
 
 

@@ -71,8 +71,16 @@ class ControllerConfig:
     contact_speed_per_n_m_per_s: float = param(
         0.004e-3, 1.0e-7, 1.0e-3, 'contact speed per newton of target force (the smaller of '
         'this and contact_speed_m_per_s applies), m/s per N')
-    search_speed_m_per_s: float = param(0.5e-3, 1.0e-5, 0.01, 'closing speed of set_force '
-                                        'without an expected width, m/s')
+    search_speed_m_per_s: float = param(0.5e-3, 1.0e-5, 0.01, 'cap on the closing speed of '
+                                        'set_force without an expected width, m/s')
+    search_stiffness_n_per_m: float = param(
+        5.0e6, 1.0e3, 1.0e9, 'the stiffest object a set_force without an expected width must '
+        'meet within search_overshoot_fraction: sets the search speed, N/m')
+    search_overshoot_fraction: float = param(
+        0.1, 0.01, 1.0, 'the impact a search may add above the target force, as a share of it')
+    search_speed_margin: float = param(
+        0.5, 0.05, 1.0, 'share of the impact-limited speed the search uses: the rest covers '
+        'the force that builds while the contact is detected and the motor stopped')
     contact_hold_off_s: float = param(0.05, 0.0, 1.0, '0 V for this long after a contact, then '
                                       'the force loop resumes from the approach\'s drive, s')
     free_travel_m: float = param(
@@ -120,6 +128,23 @@ class ControllerConfig:
     def contact_speed_for_m_per_s(self, target_n: float) -> float:
         """Contact speed for a target force (see contact_speed_per_n_m_per_s)."""
         return min(self.contact_speed_m_per_s, self.contact_speed_per_n_m_per_s * target_n)
+
+    def search_speed_for_m_per_s(self, target_n: float, reflected_mass_kg: float) -> float:
+        """Closing speed of a set_force without an expected width, from the plant model.
+
+        The fingers meet the unknown object with the motor's reflected mass M behind them
+        (SPEC §3: the rotor through the screw, 4473 kg); stopped at the contact threshold F_c,
+        a spring of stiffness k then takes the rest of the mass's energy, so the force peaks
+        at F = sqrt(F_c^2 + k M v^2). Held to (1 + theta) F* at the stiffest object k_max:
+        ``v = margin sqrt(((1 + theta) F*)^2 - F_c^2) / sqrt(k_max M)``, at most
+        ``search_speed_m_per_s``. At the defaults (k_max 5e6 N/m, theta 0.1, margin 0.5) that
+        is 17 um/s for 5 N, 44 um/s for 12 N and 92 um/s for 25 N."""
+        peak_n = (1.0 + self.search_overshoot_fraction) * target_n
+        contact_n = min(self.approach_contact_threshold_n, 0.5 * target_n)
+        impact_n = math.sqrt(max(peak_n ** 2 - contact_n ** 2, 0.0))
+        speed = self.search_speed_margin * impact_n / math.sqrt(
+            self.search_stiffness_n_per_m * reflected_mass_kg)
+        return min(speed, self.search_speed_m_per_s)
 
     def level_force_n(self, level: int) -> float:
         return {LEVEL_LOW: self.low_force_n, LEVEL_MEDIUM: self.medium_force_n,

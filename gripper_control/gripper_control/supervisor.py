@@ -251,6 +251,11 @@ class Supervisor:
         self._goal = None
         self.stall.reset()
         self._deadline_s = now + self.config.grasp_timeout_s
+        if intent.expected_width_m is None and self._last is not None:
+            # a search may cover the whole stroke left at its slow speed
+            self._deadline_s += max(self._last.opening_m - self.stroke_min_m, 0.0) / \
+                self.config.search_speed_for_m_per_s(intent.force_n,
+                                                     self.model.reflected_mass_kg)
         self.regulator.regrasps = 0
         self._goal_approach_from_m = None
         self._approach_width_m = intent.expected_width_m
@@ -424,9 +429,9 @@ class Supervisor:
             return self._goal_reached(e, intent.opening_m)
         width = self._approach_width_m
         face = None if width is None else width + cfg.approach_margin_m
-        speed = self.approach.speed_m_per_s(e.opening_m, face,
-                                            cfg.contact_speed_for_m_per_s(target_n),
-                                            cfg.search_speed_m_per_s, cfg.approach_gain_per_s)
+        speed = self.approach.speed_m_per_s(
+            e.opening_m, face, cfg.contact_speed_for_m_per_s(target_n),
+            self._search_speed_m_per_s(), cfg.approach_gain_per_s)
         if isinstance(intent, OpeningIntent):
             # The object's face may be anywhere in the gap above the goal (a squeeze goal
             # lies inside the object): never faster than the search speed there.
@@ -568,8 +573,13 @@ class Supervisor:
                     f'{intent.max_force_n:.2f} N on contact')
         if isinstance(intent, ForceIntent) and intent.expected_width_m is not None:
             return f'closing slowly onto the expected width {intent.expected_width_m:.4f} m'
-        return (f'closing at {self.config.search_speed_m_per_s * 1e3:.2f} mm/s until contact '
-                '(no expected width)')
+        return (f'closing at {self._search_speed_m_per_s() * 1e3:.3f} mm/s until contact '
+                '(no expected width: the speed at which the stiffest object takes no more '
+                'than the force goal)')
+
+    def _search_speed_m_per_s(self) -> float:
+        target_n = self.target_force_n if self.target_force_n is not None else 0.0
+        return self.config.search_speed_for_m_per_s(target_n, self.model.reflected_mass_kg)
 
     def _now(self) -> float:
         return self._last.time_s if self._last is not None else 0.0

@@ -34,6 +34,7 @@ supervisor gives a move that slowed down its timeout margin again at the new pac
 """
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass
 
@@ -52,6 +53,19 @@ MAX_DELAY_DOUBLINGS = 3
 # 50 um backlash); the second in a move is a limit cycle (20 ms of delay made the tail chatter
 # +/-0.08 mm around the target, never at rest, until the move timed out).
 OVERSHOOT_FLOOR_M = 0.03e-3
+# The final creep's speed is at most this share of c2 d: at 0 V the fingers coast w / c2,
+# so a creep cut off anywhere stops short of the target by at least a fifth of the way left.
+FINAL_COAST_FRACTION = 0.8
+# The averaging time of the speed the switching test reads while travelling (_travel_speed).
+TRAVEL_SPEED_TAU_S = 0.03
+
+
+class Phase(enum.Enum):
+    """The sign phases of a move (TimeOptimalPositioner._phase_voltage)."""
+
+    TRAVEL = 'travel'   # drive (or 0 V) until the switch
+    BRAKE = 'brake'     # brake (or 0 V) until the fingers rest
+    FINAL = 'final'     # drive (or 0 V): creep the rest of the way, only if short
 
 
 @dataclass(frozen=True)
@@ -164,11 +178,11 @@ class PositioningConfig:
     (ROS parameters ``positioning.*``); why the numbers: docs/controller-parameters.md."""
 
     braking_fraction: float = param(
-        0.75, 0.05, 1.0, 'share alpha of U the switching curve assumes for braking '
+        0.97, 0.05, 1.0, 'share alpha of U the switching curve assumes for braking '
         '(the rest of U corrects the tracking)')
     ramp_time_s: float = param(0.008, 0.0, 1.0, 'time to ramp the voltage from +U to -U (the '
                                'continuous switch), s')
-    latency_s: float = param(0.006, 0.0, 0.5, 'sample-and-hold and ramp delay, added to the '
+    latency_s: float = param(0.004, 0.0, 0.5, 'sample-and-hold and ramp delay, added to the '
                              'braking distance as w * latency_s, s')
     tail_gain_per_s: float = param(40.0, 0.1, 1000.0, 'slope k of the linear tail w_ref = k d '
                                    'near the target, 1/s')
@@ -242,6 +256,9 @@ class TimeOptimalPositioner:
         self._error_sign = 0.0      # side of the target the opening was last seen on
         self._overshot = False      # this move has overshot
         self._side_changes = 0      # changes of side in this move
+        self._phase = Phase.TRAVEL  # the move's sign phase (_phase_voltage)
+        self._move_direction = 0.0  # the sign of target - opening the phase set out with
+        self._travel_speed_m_per_s: float | None = None   # _travel_speed's average
 
     def set_target(self, opening_m: float) -> None:
         if self.target_m is None or opening_m != self.target_m:
@@ -255,6 +272,8 @@ class TimeOptimalPositioner:
     def _start_move(self) -> None:
         self.at_target = False
         self._rest_s = 0.0
+        self._phase, self._move_direction = Phase.TRAVEL, 0.0
+        self._travel_speed_m_per_s = None
         self._forget_sides()
 
     def _forget_sides(self) -> None:
@@ -284,7 +303,7 @@ class TimeOptimalPositioner:
         """(w_ref, dw_ref/dd) for a remaining distance d >= 0: min(D^-1(d), k d)."""
         cfg = self.config
         d = max(distance_m, 0.0)
-        tail_gain_per_s = cfg.tail_gain_per_s * self.gain_scale
+        tail_gain_per_s = self._tail_slope_per_s()
         latency_s = self.latency_s
         tail = tail_gain_per_s * d
         b_v = cfg.braking_fraction * self.model.max_voltage_v
@@ -339,9 +358,17 @@ class TimeOptimalPositioner:
         error = self.target_m - opening_m
         if self.at_target and abs(error) > cfg.restart_error_m:
             self.at_target = False
+            self._phase, self._move_direction = Phase.TRAVEL, 0.0
+            self._travel_speed_m_per_s = None
         overshot = False
         if not self.at_target:
             overshot = self._track_overshoot(error)
+            if overshot and abs(error) > cfg.tolerance_m:
+                # past the target beyond the tolerance: back towards it, a move of its own
+                # (a limit cycle inside the tolerance stays in its phase, which then coasts)
+                self._phase, self._move_direction = Phase.TRAVEL, 0.0
+                self._travel_speed_m_per_s = None
+            self._travel_speed_m_per_s = None
             # A leaky count, so that one noisy rate estimate does not restart the wait.
             if abs(error) <= cfg.tolerance_m and abs(velocity_m_per_s) <= cfg.rest_speed_m_per_s:
                 self._rest_s += dt_s
@@ -356,6 +383,11 @@ class TimeOptimalPositioner:
         d = abs(error)
         w = direction * velocity_m_per_s
         w_ref, slope = self.reference_speed_m_per_s(d)
+        if self._phase == Phase.FINAL:
+            # Slow enough that 0 V (coasting w / c2) stops inside the remaining distance.
+            creep = FINAL_COAST_FRACTION * self.model.c2_per_s
+            if creep * d < w_ref:
+                w_ref, slope = creep * d, creep
         # Feed-forward: the curve's deceleration dw_ref/dt = -slope * w while approaching.
         a_ff = -slope * w if w > 0.0 else 0.0
         c1, c2 = self.model.c1_m_per_v_s2, self.model.c2_per_s
@@ -363,4 +395,62 @@ class TimeOptimalPositioner:
         u = (c2 * w + a_ff + velocity_gain_per_s * (w_ref - w)) / c1
         limit = self.model.max_voltage_v
         u = min(max(u, -limit), limit)
-        return PositioningOutput(direction * u, False, w_ref < w or u < 0.0, overshot)
+        if self._phase == Phase.TRAVEL:
+            w_seen = self._travel_speed(w, limit, dt_s)   # travelling at +U
+            if w_seen < w_ref and slope != self._tail_slope_per_s():
+                u = limit     # bang-bang before the switch, not the speed loop's approach to it
+        voltage_v = self._phase_voltage(direction * u, error, velocity_m_per_s)
+        return PositioningOutput(voltage_v, False, w_ref < w or direction * voltage_v < 0.0,
+                                 overshot)
+
+    def _travel_speed(self, speed_m_per_s: float, voltage_v: float, dt_s: float) -> float:
+        """The speed the switching test reads while travelling: the estimate averaged over
+        ``TRAVEL_SPEED_TAU_S`` and brought forward by the model's acceleration over that lag,
+        (c1 u - c2 w) tau. At the free speed the estimate's own noise (a potentiometer count
+        differentiated: 5 % of 8.9 mm/s seen) moved the switch by as much as 0.07 mm; the
+        average has a third of it."""
+        if self._travel_speed_m_per_s is None or dt_s <= 0.0:
+            self._travel_speed_m_per_s = speed_m_per_s
+        else:
+            gain = min(dt_s / TRAVEL_SPEED_TAU_S, 1.0)
+            self._travel_speed_m_per_s += gain * (speed_m_per_s - self._travel_speed_m_per_s)
+        average = self._travel_speed_m_per_s
+        acceleration = self.model.c1_m_per_v_s2 * voltage_v - self.model.c2_per_s * average
+        return average + TRAVEL_SPEED_TAU_S * acceleration
+
+    def _tail_slope_per_s(self) -> float:
+        return self.config.tail_gain_per_s * self.gain_scale
+
+    def _phase_voltage(self, voltage_v: float, error_m: float, velocity_m_per_s: float) -> float:
+        """The speed loop's voltage (absolute frame) held to the sign of the move's phase, so
+        that it changes sign once per move (SPEC §4), in the frame of the direction the move
+        set out in (``_move_direction``): TRAVEL drives until the loop first asks to brake
+        (the switch); BRAKE brakes or coasts (0 V: the shorted motor and the screw's friction
+        slow the fingers) while the fingers still move that way, past the target too, and
+        coasts once they rest; FINAL, only if they rest short of the tolerance, creeps on at
+        drive or 0 V. The loop's noise (a 0.07 mm potentiometer count, differentiated) then
+        moves the voltage between one side and zero, never across it. ``error_m`` is
+        target - opening."""
+        if self._phase == Phase.TRAVEL and self._move_direction == 0.0:
+            self._move_direction = 1.0 if error_m >= 0.0 else -1.0
+        along = voltage_v * self._move_direction   # > 0 drives the way the move set out
+        past_m = -error_m * self._move_direction    # > 0: beyond the target
+        moving_m_per_s = velocity_m_per_s * self._move_direction
+        if self._phase != Phase.TRAVEL and past_m > self.config.tolerance_m and (
+                self._phase == Phase.FINAL or moving_m_per_s <= self.config.rest_speed_m_per_s):
+            # At rest (or creeping) beyond the tolerance past the target: a move back.
+            self._phase, self._move_direction = Phase.TRAVEL, -self._move_direction
+            self._travel_speed_m_per_s = None
+            return voltage_v
+        if self._phase == Phase.TRAVEL:
+            if along < 0.0:
+                self._phase = Phase.BRAKE
+            return voltage_v
+        if self._phase == Phase.BRAKE:
+            if moving_m_per_s > self.config.rest_speed_m_per_s:
+                return voltage_v if along < 0.0 else 0.0
+            if error_m * self._move_direction > self.config.tolerance_m:
+                self._phase = Phase.FINAL     # at rest short of the target: creep on
+                return voltage_v if along > 0.0 else 0.0
+            return 0.0      # at rest, inside the tolerance or past it: no push back
+        return voltage_v if along > 0.0 else 0.0

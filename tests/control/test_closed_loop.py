@@ -179,7 +179,11 @@ def test_moves_and_a_grasp_converge_through_a_slow_loop(description, delay_s):
     assert loop.last.state.mode == Mode.HOLDING, loop.last.state.detail
     regulator = loop.controller.supervisor.regulator
     assert regulator.regrasps <= regulator.config.max_regrasps
-    assert loop.sim.truth.holding_force_n == pytest.approx(target_n, abs=0.03 * target_n)
+    # Inside the band as the controller reads it (eq. 4.45 on the noisy gauges); the true
+    # force may differ from that reading by its error, 0.1 N.
+    band_n = regulator.hold_band()
+    assert loop.last.state.holding_force_n == pytest.approx(target_n, abs=band_n)
+    assert loop.sim.truth.holding_force_n == pytest.approx(target_n, abs=band_n + 0.1)
     assert np.asarray(loop.trace.force_n).mean(axis=1).max() <= 1.2 * target_n
     assert loop.controller.stop().success
     loop.delay_samples = 0
@@ -188,13 +192,27 @@ def test_moves_and_a_grasp_converge_through_a_slow_loop(description, delay_s):
     assert positioner.delay_doublings == 0
 
 
-def test_grasp_without_expected_width_uses_the_search_speed(description):
-    loop = make_loop(description, 'centred', initial_opening_m=0.0306, stiffness=1e5)
-    assert loop.controller.set_force(25.0).success
-    assert loop.last is not None
-    loop.run(8.0, until=lambda r: r.state.mode == Mode.HOLDING, settle_s=0.3)
+@pytest.mark.parametrize('stiffness', [1e5, 5e6])
+def test_grasp_without_expected_width_closes_at_the_derived_search_speed(description,
+                                                                        stiffness):
+    """No width given: the fingers close at the search speed derived for the target force
+    (modes.ControllerConfig.search_speed_for_m_per_s) and the impact stays within the
+    force goal (10 % over) on the softest and the stiffest object it is derived for."""
+    loop = make_loop(description, 'centred', initial_opening_m=0.0306, stiffness=stiffness)
+    target_n = 25.0
+    speed = loop.controller.config.search_speed_for_m_per_s(
+        target_n, loop.controller.model.reflected_mass_kg)
+    loop.trace = type(loop.trace)()
+    assert loop.controller.set_force(target_n).success
+    loop.run(0.6e-3 / speed + 8.0, until=lambda r: r.state.mode == Mode.HOLDING, settle_s=0.3)
     assert loop.last.state.mode == Mode.HOLDING, loop.last.state.detail
-    assert abs(loop.sim.truth.holding_force_n - 25.0) <= 0.75
+    a = loop.trace.arrays()
+    force = a['force_n'].mean(axis=1)
+    touched = int(np.flatnonzero(force > 0.05)[0])
+    before = a['velocity_m_per_s'][max(touched - 100, 0):touched]     # the last 0.2 s free
+    assert float(np.mean(-before)) == pytest.approx(speed, rel=0.25)
+    assert float(force.max()) <= 1.1 * target_n
+    assert abs(loop.sim.truth.holding_force_n - target_n) <= 0.75
 
 
 def test_stale_samples_in_the_loop_fault_and_zero_the_voltage(description):

@@ -131,7 +131,9 @@ def test_every_parameter_has_a_range_holding_its_default_and_a_description():
         assert spec.check(spec.default) is None, spec.name
         if not isinstance(spec.default, bool):
             assert spec.min is not None and spec.max is not None, spec.name
-            assert spec.max < 1e6, f'{spec.name}: a generic range'
+            # a stiffness (N/m) is the one quantity whose real range passes 1e6
+            limit = 1e10 if spec.name.endswith('_n_per_m') else 1e6
+            assert spec.max < limit, f'{spec.name}: a generic range'
 
 
 @pytest.mark.parametrize('config_class, prefix', [(ControllerConfig, ''),

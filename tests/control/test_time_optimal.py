@@ -82,8 +82,28 @@ def test_positioner_accelerates_far_from_target_and_brakes_on_the_curve(model):
     near = pos.command(0.03 + 0.9 * switch, -w)
     assert near.voltage_v > 0.5 * model.max_voltage_v
     assert near.braking
-    # Well outside it: still driving towards the target.
-    assert pos.command(0.03 + 3 * switch, -w).voltage_v == pytest.approx(-model.max_voltage_v)
+    # Well outside it (a move of its own: the switch is once per move): still driving.
+    fresh = TimeOptimalPositioner(model)
+    fresh.set_target(0.03)
+    assert fresh.command(0.03 + 3 * switch, -w).voltage_v == \
+        pytest.approx(-model.max_voltage_v)
+
+
+def test_braking_never_turns_into_drive_until_the_fingers_rest(model):
+    """After the switch the voltage stays on the braking side or at 0 V, whatever the speed
+    estimate says, until the fingers rest short of the tolerance; only then a creep (drive)
+    finishes the move, slow enough that 0 V stops it short of the target."""
+    pos = TimeOptimalPositioner(model)
+    pos.set_target(0.03)
+    w = model.free_speed_m_per_s()
+    switch = pos.switching_distance_m(w)
+    assert pos.command(0.03 + 0.9 * switch, -w).voltage_v > 0.0       # the switch: braking
+    # A speed estimate that reads slow (noise): the loop would drive; the phase coasts.
+    assert pos.command(0.03 + 0.5 * switch, -0.1 * w).voltage_v == 0.0
+    # At rest 0.3 mm short: the creep drives, at most at the speed 0 V stops within the gap.
+    creep = pos.command(0.0303, 0.0, 0.002)
+    assert creep.voltage_v < 0.0
+    assert pos.command(0.0303, -0.004, 0.002).voltage_v == 0.0   # faster than c2 d: coast
 
 
 def test_positioner_replans_a_reversed_target_mid_motion(model):

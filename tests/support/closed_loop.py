@@ -6,7 +6,10 @@ Each cycle at the sample rate: the simulator's :class:`RawSample` goes through t
 voltage is clamped at +/- max_voltage_v as the driver does and held for one period
 (zero-order hold). A saturated strain code is reported as a sensor fault, as the driver would.
 ``delay_samples`` hands the controller each sample that many periods late (stamps and all):
-the loop delay of DDS, a serial link and a loaded CPU.
+the loop delay of DDS, a serial link and a loaded CPU. ``loss_probability`` drops that share
+of the samples before the controller (seeded): it is not stepped then, and the voltage it
+last commanded stays on the motor, as the driver holds it within its lease; its next step
+is told the time since its last one.
 """
 from __future__ import annotations
 
@@ -47,7 +50,8 @@ class ClosedLoop:
 
     def __init__(self, simulator, controller: GripperController | None = None, *,
                  sample_rate_hz: float = 500.0, record: bool = True,
-                 delay_samples: int = 0) -> None:
+                 delay_samples: int = 0, loss_probability: float = 0.0,
+                 loss_seed: int = 0) -> None:
         self.sim = simulator
         description = simulator.description
         self.controller = controller or GripperController(description)
@@ -63,6 +67,10 @@ class ClosedLoop:
         self.measurement: Measurement | None = None
         self._in_flight: collections.deque[Measurement] = collections.deque()
         self.delay_samples = delay_samples
+        self.loss_probability = loss_probability
+        self._loss_rng = np.random.default_rng(loss_seed)
+        self._voltage_v = 0.0           # on the motor now
+        self._since_step_s = 0.0        # since the controller last stepped
 
     def set_sample_rate(self, sample_rate_hz: float) -> None:
         """Sample (and step the controller) at ``sample_rate_hz`` from now on: a long hold
@@ -84,14 +92,24 @@ class ClosedLoop:
 
     def step(self, measurement: Measurement | None = None) -> StepResult:
         """One cycle; ``measurement`` overrides the fresh sample (e.g. to test stale data)."""
+        lost = False
         if measurement is None:
             self._in_flight.append(self.measure())
             while len(self._in_flight) > self.delay_samples + 1:
                 self._in_flight.popleft()
             measurement = self._in_flight[0]
-        self.measurement = measurement
-        result = self.controller.step(measurement, self.period_s)
-        voltage = min(max(result.voltage_v, -self.max_voltage_v), self.max_voltage_v)
+            lost = self.loss_probability > 0.0 and \
+                self._loss_rng.random() < self.loss_probability
+        self._since_step_s += self.period_s
+        if lost and self.last is not None:
+            result = self.last                # not stepped: its last voltage stays on
+        else:
+            self.measurement = measurement
+            result = self.controller.step(measurement, self._since_step_s)
+            self._since_step_s = 0.0
+            self._voltage_v = min(max(result.voltage_v, -self.max_voltage_v),
+                                  self.max_voltage_v)
+        voltage = self._voltage_v
         self.sim.advance(voltage, self.period_s)
         self.last = result
         if self.record:

@@ -1,0 +1,143 @@
+"""Positioning as SPEC §4 says (issue #17), in simulated time through closed_loop.ClosedLoop.
+
+The minimum time T* and the minimum-time switching distance are computed here from the
+plant's two constants alone (eq. 3.17, x'' = -c2 x' + c1 u, |u| <= U, rest to rest), not
+through gripper_control: +U for t1, then -U until the speed is zero exactly at the target.
+Judged on the simulator's truth: settle (the first time after which the opening stays within
+0.1 mm of the target), overshoot past the target, and the sign changes of the voltage the
+motor got (0 V is no sign).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from gripper_control.controller import GripperController
+from gripper_sim.scenario import load_scenario
+from gripper_sim.simulator import Simulator
+from support.closed_loop import ClosedLoop
+
+MOVES_M = (0.005, 0.01, 0.02, 0.05, 0.07)
+SETTLE_BAND_M = 0.1e-3
+OVERSHOOT_M = 0.1e-3
+SWITCH_TOLERANCE_M = 0.05e-3
+# Below this the voltage counts as zero (the ramp passes through it in one sample).
+ZERO_V = 0.05
+
+
+def rest_to_rest(c1: float, c2: float, u_max: float, distance_m: float) -> tuple[float, float]:
+    """(T*, switching distance) of the minimum-time rest-to-rest move over ``distance_m``.
+
+    Under +U from rest: v = V (1 - exp(-c2 t)), V = c1 U / c2. Under -U from v1: v reaches 0
+    after t2 = ln(1 + v1 / V) / c2, covering v1 / c2 - V t2 (integrate v = -V + (v1 + V)
+    exp(-c2 t)). t1 is where the two distances add up to the move.
+    """
+    speed = c1 * u_max / c2
+
+    def accelerated(t1):
+        v1 = speed * (1.0 - math.exp(-c2 * t1))
+        return v1, speed * t1 - v1 / c2
+
+    def braking(v1):
+        t2 = math.log(1.0 + v1 / speed) / c2
+        return t2, v1 / c2 - speed * t2
+
+    def gap(t1):
+        v1, x1 = accelerated(t1)
+        return x1 + braking(v1)[1] - distance_m
+
+    t1 = brentq(gap, 0.0, 10.0 + distance_m / speed, xtol=1e-12)
+    v1, _ = accelerated(t1)
+    t2, x2 = braking(v1)
+    return t1 + t2, x2
+
+
+def run_move(description, distance_m: float, *, ideal: bool, seed: int = 0,
+             delay_samples: int = 0, loss_probability: float = 0.0) -> dict:
+    sim = Simulator(description, load_scenario('none'), ideal=ideal, seed=seed)
+    controller = GripperController(description)
+    loop = ClosedLoop(sim, controller, delay_samples=delay_samples,
+                      loss_probability=loss_probability, loss_seed=seed)
+    for _ in range(10):
+        loop.step()
+    start = sim.truth.opening_m
+    target = start - distance_m
+    t_star, switch_m = rest_to_rest(description.c1_m_per_v_s2, description.c2_per_s,
+                                    description.motor.max_voltage_v, distance_m)
+    t0 = sim.time_s
+    assert controller.set_opening(target).success
+    loop.trace = type(loop.trace)()
+    loop.run(1.3 * t_star + 1.0)
+    a = loop.trace.arrays()
+    t, x, v = a['time_s'] - t0, a['opening_m'], a['voltage_v']
+    outside = np.flatnonzero(np.abs(x - target) > SETTLE_BAND_M)
+    settle_s = math.inf if outside.size and outside[-1] + 1 >= t.size else (
+        float(t[outside[-1] + 1]) if outside.size else 0.0)
+    signs = np.sign(v[np.abs(v) > ZERO_V])
+    braking = np.flatnonzero(v > ZERO_V)      # a closing move brakes at positive voltage
+    return {
+        't_star': t_star, 'settle': settle_s, 'switch_optimal_m': switch_m,
+        'sign_changes': int(np.sum(signs[1:] != signs[:-1])),
+        # the first sample the motor brakes: its distance to the target and the minimum-time
+        # switching distance from the speed the fingers then had (the curve of the optimum)
+        'switch_m': float(x[braking[0]] - target) if braking.size else math.nan,
+        'switch_speed_m_per_s': float(-a['velocity_m_per_s'][braking[0] - 1])
+        if braking.size else math.nan,
+        'overshoot': max(0.0, float(np.max(target - x))),
+        'final_error': abs(float(x[-1]) - target),
+        'state': loop.last.state,
+    }
+
+
+def minimum_time_switch_m(description, speed_m_per_s: float) -> float:
+    """d_brake(w) under -U: the distance -U needs to stop from ``speed_m_per_s``."""
+    c1, c2, u = description.c1_m_per_v_s2, description.c2_per_s, description.motor.max_voltage_v
+    speed = c1 * u / c2
+    t2 = math.log(1.0 + speed_m_per_s / speed) / c2
+    return speed_m_per_s / c2 - speed * t2
+
+
+def test_rest_to_rest_reproduces_the_report_switch(description):
+    """The worked figure of SPEC §4: from the free speed -U stops in 0.248 mm."""
+    free = description.c1_m_per_v_s2 * description.motor.max_voltage_v / description.c2_per_s
+    assert minimum_time_switch_m(description, free) == pytest.approx(0.248e-3, abs=1e-6)
+    t_star, switch_m = rest_to_rest(description.c1_m_per_v_s2, description.c2_per_s,
+                                    description.motor.max_voltage_v, 0.07)
+    assert switch_m == pytest.approx(0.248e-3, abs=2e-6)
+    assert t_star == pytest.approx(0.07 / free + 1.0 / description.c2_per_s, rel=0.02)
+
+
+@pytest.mark.parametrize('distance_m', MOVES_M)
+def test_ideal_plant_switches_once_at_the_minimum_time_point(description, distance_m):
+    r = run_move(description, distance_m, ideal=True)
+    assert r['state'].at_target, r['state'].detail
+    assert r['sign_changes'] == 1, r
+    optimum_m = minimum_time_switch_m(description, r['switch_speed_m_per_s'])
+    assert abs(r['switch_m'] - optimum_m) <= SWITCH_TOLERANCE_M, r
+    assert r['settle'] <= 1.03 * r['t_star'], r
+    assert r['overshoot'] <= OVERSHOOT_M, r
+
+
+@pytest.mark.parametrize('seed', [0, 1, 2])
+@pytest.mark.parametrize('distance_m', MOVES_M)
+def test_default_plant_switches_at_most_twice(description, distance_m, seed):
+    """Friction, backlash and the default sensor noise."""
+    r = run_move(description, distance_m, ideal=False, seed=seed)
+    assert r['state'].at_target, r['state'].detail
+    assert r['sign_changes'] <= 2, r
+    assert r['settle'] <= 1.10 * r['t_star'], r
+    assert r['overshoot'] <= OVERSHOOT_M, r
+
+
+@pytest.mark.parametrize('distance_m', MOVES_M)
+def test_latency_and_lost_samples_still_end_at_the_target(description, distance_m):
+    """20 ms from a sample to the controller and 30 % of the samples lost (the voltage then
+    stays as last commanded): the move ends within 0.5 mm of its target, not on the stall
+    check."""
+    r = run_move(description, distance_m, ideal=False, delay_samples=10, loss_probability=0.3)
+    assert not r['state'].stalled, r['state'].detail
+    assert 'stalled' not in r['state'].detail, r['state'].detail
+    assert r['final_error'] <= 0.5e-3, r
