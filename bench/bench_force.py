@@ -5,7 +5,7 @@ one (gripper_sim scenarios), both 3 cm wide, starting 6 mm open of it, default p
 sensors, 500 Hz. The controller is told the expected width (SetForce.expected_width); the
 "no width" rows are not told it and start 1 mm open of the object: they close at the search
 speed derived for the target (gripper_control.modes.ControllerConfig.search_speed_for_m_per_s:
-17, 44 and 92 um/s for 5, 12 and 25 N), so their settle time is mostly that 1 mm.
+34, 87 and 183 um/s for 5, 12 and 25 N), so their settle time is mostly that 1 mm.
 Figures from the simulator's ground truth holding force (mean of the two fingers' F_z):
 
 - overshoot %: (peak - target) / target, 0 if the force never exceeds the target;

@@ -79,8 +79,8 @@ class ControllerConfig:
     search_overshoot_fraction: float = param(
         0.1, 0.01, 1.0, 'the impact a search may add above the target force, as a share of it')
     search_speed_margin: float = param(
-        0.5, 0.05, 1.0, 'share of the impact-limited speed the search uses: the rest covers '
-        'the force that builds while the contact is detected and the motor stopped')
+        1.0, 0.05, 1.0, 'share of the impact-limited speed the search uses (1: the speed at '
+        'which the undamped impact alone would reach the limit)')
     contact_hold_off_s: float = param(0.05, 0.0, 1.0, '0 V for this long after a contact, then '
                                       'the force loop resumes from the approach\'s drive, s')
     free_travel_m: float = param(
@@ -137,8 +137,11 @@ class ControllerConfig:
         a spring of stiffness k then takes the rest of the mass's energy, so the force peaks
         at F = sqrt(F_c^2 + k M v^2). Held to (1 + theta) F* at the stiffest object k_max:
         ``v = margin sqrt(((1 + theta) F*)^2 - F_c^2) / sqrt(k_max M)``, at most
-        ``search_speed_m_per_s``. At the defaults (k_max 5e6 N/m, theta 0.1, margin 0.5) that
-        is 17 um/s for 5 N, 44 um/s for 12 N and 92 um/s for 25 N."""
+        ``search_speed_m_per_s``. At the defaults (k_max 5e6 N/m, theta 0.1, margin 1) that
+        is 34 um/s for 5 N, 87 um/s for 12 N and 183 um/s for 25 N. The bound counts neither
+        the motor's electrical damping nor the screw's friction, which take part of the
+        energy: measured (bench/bench_force.py), twice these speeds met the goals at 5 and
+        12 N but crossed the 25 N band five times on the stiffest object."""
         peak_n = (1.0 + self.search_overshoot_fraction) * target_n
         contact_n = min(self.approach_contact_threshold_n, 0.5 * target_n)
         impact_n = math.sqrt(max(peak_n ** 2 - contact_n ** 2, 0.0))

@@ -21,7 +21,16 @@ mid-motion and parameter error. The braking branch is followed by tracking the s
 servo), with a linear tail ``w_ref = k d`` near the target so the voltage goes to zero
 continuously; a slew limit ramps +U to -U instead of jumping.
 
-Loop delay. The switching curve assumes a delay of ``latency_s`` (6 ms: sample-and-hold and
+One switch. The speed loop alone, fed a speed estimate with the noise of a differentiated
+0.07 mm potentiometer count, swung the voltage across zero 5-16 times while braking. So each
+move runs in sign phases (:class:`Phase`): TRAVEL drives at +U until the switching test
+(on the speed averaged over ``TRAVEL_SPEED_TAU_S``), BRAKE keeps the voltage on the braking
+side or at 0 V while the fingers still move, and FINAL, only if they come to rest short of the
+tolerance, creeps the rest at drive or 0 V, slow enough (``FINAL_COAST_FRACTION``) that 0 V
+stops it short. The loop's noise then moves the voltage between one side and zero: one sign
+change on the ideal plant, two at most when friction stops the fingers short.
+
+Loop delay. The switching curve assumes a delay of ``latency_s`` (4 ms: sample-and-hold and
 ramp) and the speed loop's bandwidth K_v = 60 1/s needs the delay well under 1/K_v. Through DDS,
 a serial link and a loaded CPU the delay from a sample to the voltage it causes can be ten times
 that (measured: 50 ms of sample delay made a 2.4 mm move chatter at +/-24 V around its target
