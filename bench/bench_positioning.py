@@ -35,10 +35,9 @@ from gripper_control.time_optimal import PlantModel, braking_distance_m, minimum
 from gripper_description.description import GripperDescription
 from gripper_sim.scenario import load_scenario
 from gripper_sim.simulator import Simulator
-from support.closed_loop import ClosedLoop
+from support.closed_loop import closing_move
 
 SETTLE_BAND_M = 0.1e-3
-ZERO_V = 0.05        # |V| below this counts as no sign (the ramp passes 0 V)
 TOLERANCE_M = 0.5e-3
 GOALS = {'ideal': 1.03, 'default': 1.10}
 OVERSHOOT_GOAL_M = 0.1e-3
@@ -79,37 +78,22 @@ class Pid:
 def run_move(controller_factory, distance_m: float, ideal: bool, seed: int = 0,
              delay_samples: int = 0, loss_probability: float = 0.0) -> dict:
     description = GripperDescription.default()
-    sim = Simulator(description, load_scenario('none'), ideal=ideal, seed=seed)
-    controller = controller_factory(description)
-    loop = ClosedLoop(sim, controller, delay_samples=delay_samples,
-                      loss_probability=loss_probability, loss_seed=seed)
-    for _ in range(10):
-        loop.step()
-    start = sim.truth.opening_m
-    target = start - distance_m
-    t0 = sim.time_s
-    controller.set_opening(target)
     t_star = minimum_time_s(distance_m, description)
-    loop.trace = type(loop.trace)()
-    loop.run(1.4 * t_star + 0.6)
-    a = loop.trace.arrays()
-    t = a['time_s'] - t0
-    x = a['opening_m']
-    v = a['voltage_v']
-    final = x[-1]
+    sim = Simulator(description, load_scenario('none'), ideal=ideal, seed=seed)
+    move = closing_move(sim, controller_factory(description), distance_m, 1.4 * t_star + 0.6,
+                        delay_samples=delay_samples, loss_probability=loss_probability,
+                        loss_seed=seed)
+    t, x, target = move.trace['time_s'], move.trace['opening_m'], move.target_m
     overshoot = max(0.0, float(np.max(target - x)))   # closing move: beyond = below target
     idx = np.flatnonzero(np.abs(x - target) > SETTLE_BAND_M)
     settle = float(t[idx[-1] + 1]) if idx.size and idx[-1] + 1 < t.size else (
         math.inf if idx.size else 0.0)
-    signs = np.sign(v[np.abs(v) > ZERO_V])
-    braking = np.flatnonzero(v > ZERO_V)               # a closing move brakes at V > 0
-    switch = float(x[braking[0]] - target) if braking.size else math.nan
-    optimum = braking_distance_m(controller_model(description), float(
-        -a['velocity_m_per_s'][braking[0] - 1])) if braking.size else math.nan
+    switch, speed = move.first_braking()
+    optimum = braking_distance_m(PlantModel.from_description(description), speed) \
+        if math.isfinite(speed) else math.nan
     return {'t_star': t_star, 'settle': settle, 'ratio': settle / t_star,
-            'overshoot': overshoot, 'final': abs(final - target),
-            'changes': int(np.sum(signs[1:] != signs[:-1])), 'switch': switch,
-            'optimum': optimum}
+            'overshoot': overshoot, 'final': abs(float(x[-1]) - target),
+            'changes': move.sign_changes(), 'switch': switch, 'optimum': optimum}
 
 
 def meets(plant: str, r: dict) -> bool:
@@ -122,11 +106,6 @@ def meets(plant: str, r: dict) -> bool:
         return (r['ratio'] <= GOALS['default'] and r['changes'] <= 2
                 and r['overshoot'] <= OVERSHOOT_GOAL_M)
     return r['final'] <= TOLERANCE_M
-
-
-def controller_model(description):
-    """The report's plant (c1, c2, U) for the minimum-time switching distance."""
-    return PlantModel.from_description(description)
 
 
 def time_optimal(description):

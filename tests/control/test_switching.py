@@ -18,14 +18,12 @@ from scipy.optimize import brentq
 from gripper_control.controller import GripperController
 from gripper_sim.scenario import load_scenario
 from gripper_sim.simulator import Simulator
-from support.closed_loop import ClosedLoop
+from support.closed_loop import closing_move
 
 MOVES_M = (0.005, 0.01, 0.02, 0.05, 0.07)
 SETTLE_BAND_M = 0.1e-3
 OVERSHOOT_M = 0.1e-3
 SWITCH_TOLERANCE_M = 0.05e-3
-# Below this the voltage counts as zero (the ramp passes through it in one sample).
-ZERO_V = 0.05
 
 
 def rest_to_rest(c1: float, c2: float, u_max: float, distance_m: float) -> tuple[float, float]:
@@ -57,38 +55,26 @@ def rest_to_rest(c1: float, c2: float, u_max: float, distance_m: float) -> tuple
 
 def run_move(description, distance_m: float, *, ideal: bool, seed: int = 0,
              delay_samples: int = 0, loss_probability: float = 0.0) -> dict:
-    sim = Simulator(description, load_scenario('none'), ideal=ideal, seed=seed)
-    controller = GripperController(description)
-    loop = ClosedLoop(sim, controller, delay_samples=delay_samples,
-                      loss_probability=loss_probability, loss_seed=seed)
-    for _ in range(10):
-        loop.step()
-    start = sim.truth.opening_m
-    target = start - distance_m
     t_star, switch_m = rest_to_rest(description.c1_m_per_v_s2, description.c2_per_s,
                                     description.motor.max_voltage_v, distance_m)
-    t0 = sim.time_s
-    assert controller.set_opening(target).success
-    loop.trace = type(loop.trace)()
-    loop.run(1.3 * t_star + 1.0)
-    a = loop.trace.arrays()
-    t, x, v = a['time_s'] - t0, a['opening_m'], a['voltage_v']
+    sim = Simulator(description, load_scenario('none'), ideal=ideal, seed=seed)
+    move = closing_move(sim, GripperController(description), distance_m, 1.3 * t_star + 1.0,
+                        delay_samples=delay_samples, loss_probability=loss_probability,
+                        loss_seed=seed)
+    t, x, target = move.trace['time_s'], move.trace['opening_m'], move.target_m
     outside = np.flatnonzero(np.abs(x - target) > SETTLE_BAND_M)
     settle_s = math.inf if outside.size and outside[-1] + 1 >= t.size else (
         float(t[outside[-1] + 1]) if outside.size else 0.0)
-    signs = np.sign(v[np.abs(v) > ZERO_V])
-    braking = np.flatnonzero(v > ZERO_V)      # a closing move brakes at positive voltage
+    # the first sample the motor brakes: its distance to the target, and the speed the
+    # fingers then had (the minimum-time curve is judged from it)
+    switch, speed = move.first_braking()
     return {
         't_star': t_star, 'settle': settle_s, 'switch_optimal_m': switch_m,
-        'sign_changes': int(np.sum(signs[1:] != signs[:-1])),
-        # the first sample the motor brakes: its distance to the target and the minimum-time
-        # switching distance from the speed the fingers then had (the curve of the optimum)
-        'switch_m': float(x[braking[0]] - target) if braking.size else math.nan,
-        'switch_speed_m_per_s': float(-a['velocity_m_per_s'][braking[0] - 1])
-        if braking.size else math.nan,
+        'sign_changes': move.sign_changes(), 'switch_m': switch,
+        'switch_speed_m_per_s': speed,
         'overshoot': max(0.0, float(np.max(target - x))),
         'final_error': abs(float(x[-1]) - target),
-        'state': loop.last.state,
+        'state': move.state,
     }
 
 

@@ -14,6 +14,7 @@ is told the time since its last one.
 from __future__ import annotations
 
 import collections
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -143,3 +144,53 @@ class ClosedLoop:
     def run_until_mode(self, modes: tuple[Mode, ...], timeout_s: float,
                        settle_s: float = 0.0) -> StepResult:
         return self.run(timeout_s, until=lambda r: r.state.mode in modes, settle_s=settle_s)
+
+
+# Moves from the open end stop, for the positioning tests and bench ------------------------
+ZERO_VOLTAGE_V = 0.05     # |V| below this has no sign (the ramp passes through 0 V)
+
+
+@dataclass
+class ClosingMove:
+    """A closing move of ``distance_m`` and what the loop recorded from its command on:
+    the trace's arrays with time from the command, the target and the controller's last
+    state."""
+
+    target_m: float
+    trace: dict[str, np.ndarray]
+    state: object
+
+    def sign_changes(self) -> int:
+        """Sign changes of the voltage the motor got (|V| < ZERO_VOLTAGE_V is no sign)."""
+        voltage = self.trace['voltage_v']
+        signs = np.sign(voltage[np.abs(voltage) > ZERO_VOLTAGE_V])
+        return int(np.sum(signs[1:] != signs[:-1]))
+
+    def first_braking(self) -> tuple[float, float]:
+        """(distance to the target, speed the sample before) at the first sample the motor
+        brakes (a closing move brakes at positive voltage); NaNs if it never does."""
+        braking = np.flatnonzero(self.trace['voltage_v'] > ZERO_VOLTAGE_V)
+        if not braking.size:
+            return math.nan, math.nan
+        k = int(braking[0])
+        return (float(self.trace['opening_m'][k] - self.target_m),
+                float(-self.trace['velocity_m_per_s'][max(k - 1, 0)]))
+
+
+def closing_move(simulator, controller, distance_m: float, duration_s: float, *,
+                 delay_samples: int = 0, loss_probability: float = 0.0,
+                 loss_seed: int = 0) -> ClosingMove:
+    """Close by ``distance_m`` from where ``simulator`` starts (10 samples first, so the
+    controller has a state), for ``duration_s`` of simulated time."""
+    loop = ClosedLoop(simulator, controller, delay_samples=delay_samples,
+                      loss_probability=loss_probability, loss_seed=loss_seed)
+    for _ in range(10):
+        loop.step()
+    target = simulator.truth.opening_m - distance_m
+    start_s = simulator.time_s
+    controller.set_opening(target)
+    loop.trace = Trace()
+    loop.run(duration_s)
+    trace = loop.trace.arrays()
+    trace['time_s'] = trace['time_s'] - start_s
+    return ClosingMove(target, trace, loop.last.state)
