@@ -17,7 +17,12 @@ Finger 1 touches first when c < 0 (at x = w - 2c), finger 2 when c > 0 (at x = w
   ``sliding_force_n`` (its fixture's friction): the first finger pushes it with that force
   until the second touches; then it is squeezed, centred.
 
-Tangential forces of a tilted or pulled object, in finger 1's frame: (F_x, F_y) =
+An outside load along the faces (``face_load``: a ramping drag, a jerk, the object's weight)
+is held by Coulomb friction at each face (``friction_coefficient``, ``mass_kg``); past the
+friction limit the object slides along both faces and falls out (:mod:`gripper_sim.slip`).
+"Bolted" concerns the opening axis only.
+
+Tangential forces of a tilted object, in finger 1's frame: (F_x, F_y) =
 ``tangential_force_n`` + ``tangential_per_normal`` * F_z on each finger in contact; finger 2
 sees (F_x, -F_y, F_z) in its own frame (SPEC §6: the tangential loads on the object
 cancel). Contact
@@ -34,6 +39,7 @@ import numpy as np
 import yaml
 
 from gripper_description.description import BeamParams
+from gripper_sim.slip import FaceLoad, SlidingObject
 
 SCENARIO_DIR = pathlib.Path(__file__).resolve().parent / 'scenarios'
 DEFAULT_SCENARIO = 'centred'
@@ -53,8 +59,15 @@ class ObjectSpec:
     contact_offset_m: tuple[tuple[float, float], tuple[float, float]] = ((0.0, 0.0), (0.0, 0.0))
     tangential_force_n: tuple[float, float] = (0.0, 0.0)
     tangential_per_normal: tuple[float, float] = (0.0, 0.0)
+    # An outside load along the faces (gripper_sim.slip): None, the object cannot move along
+    # them (its fixture holds it, as in the report's zero-gravity targets).
+    face_load: FaceLoad | None = None
+    friction_coefficient: float = 0.5     # static, at each face (kinetic: slip.KINETIC_FRACTION)
+    mass_kg: float = 0.1
 
     def __post_init__(self) -> None:
+        if isinstance(self.face_load, dict):
+            object.__setattr__(self, 'face_load', FaceLoad(**self.face_load))
         # Normalise YAML lists to tuples, then check each value with a reason naming its bound.
         object.__setattr__(self, 'contact_offset_m',
                            tuple(tuple(float(v) for v in row) for row in self.contact_offset_m))
@@ -69,6 +82,12 @@ class ObjectSpec:
         low, high = STIFFNESS_RANGE_N_PER_M
         _check('contact_stiffness_n_per_m', self.contact_stiffness_n_per_m, low=low, high=high)
         _check('sliding_force_n', self.sliding_force_n, low=0.0)
+        _check('friction_coefficient', self.friction_coefficient, low=0.0, low_open=True,
+               high=5.0)
+        _check('mass_kg', self.mass_kg, low=0.0, low_open=True, high=100.0)
+        if self.face_load is not None and not isinstance(self.face_load, FaceLoad):
+            raise ValueError(f'face_load must be a mapping (kind, force_n, rate_n_per_s, '
+                             f'start_s), got {self.face_load!r}')
         if len(self.contact_offset_m) != 2 or any(len(row) != 2 for row in self.contact_offset_m):
             raise ValueError('contact_offset_m needs two (d_x, d_y) pairs, one per finger, '
                              f'got {self.contact_offset_m}')
@@ -167,9 +186,29 @@ class Contact:
         self.centre_m = spec.centre_offset_m
         self.location_m = np.array([[dx, beam.face_centre_y_m + dy]
                                     for dx, dy in spec.contact_offset_m])
+        self.slider: SlidingObject | None = None
+        if spec.face_load is not None:
+            bottom = beam.face_centre_y_m - 0.5 * beam.face_length_m
+            top = beam.face_centre_y_m + 0.5 * beam.face_length_m
+            ys = self.location_m[:, 1]
+            self.slider = SlidingObject(spec.face_load, spec.friction_coefficient, spec.mass_kg,
+                                        (max(float(np.min(ys - bottom)), 0.0),
+                                         max(float(np.min(top - ys)), 0.0)))
+
+    def slide(self, time_s: float, dt_s: float, opening_m: float) -> None:
+        """Advance the object along the faces (gripper_sim.slip) by ``dt_s`` to ``time_s``."""
+        if self.slider is not None:
+            self.slider.step(time_s, dt_s, self.normal_forces_n(opening_m))
+
+    def state_key(self) -> tuple:
+        """What the contact forces depend on besides the normal forces (a cache key)."""
+        slider = self.slider
+        return () if slider is None else (slider.slide_m, slider.face_forces_n, slider.lost)
 
     def normal_forces_n(self, opening_m: float) -> tuple[float, float]:
-        """(F_1, F_2) = k max(p_i, 0) at the current object position."""
+        """(F_1, F_2) = k max(p_i, 0) at the current object position (0 once it fell out)."""
+        if self.slider is not None and self.slider.lost:
+            return 0.0, 0.0
         reach = self.half_width_m - 0.5 * opening_m
         p1, p2 = reach - self.centre_m, reach + self.centre_m
         k = self.stiffness
@@ -208,5 +247,11 @@ class Contact:
                 fx, fy = tangential + per_normal * normal
                 forces[finger] = (fx, fy, normal)
         forces[1, 1] = -forces[1, 1]      # finger 2's own frame: (F_x, -F_y, F_z)
+        location = self.location_m.copy()
+        if self.slider is not None:       # the same global F_y on both, +y in both frames
+            for finger, normal in enumerate(normals):
+                if normal > 0.0:
+                    forces[finger, 1] += self.slider.face_forces_n[finger]
+            location[:, 1] += self.slider.slide_m
         return FingerContacts(in_contact=(normals[0] > 0.0, normals[1] > 0.0),
-                              force_n=forces, location_m=self.location_m.copy())
+                              force_n=forces, location_m=location)

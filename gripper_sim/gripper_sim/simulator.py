@@ -141,6 +141,12 @@ class Simulator:
         if steps > 0:
             self.plant.advance(self.voltage_v, steps, self.contact)
             self._steps += steps
+            if self.contact is not None and self.contact.slider is not None:
+                step_s = self.plant.step_s
+                opening_m = self.plant.state.opening_m
+                for k in range(steps):    # the slide at the plant's step (0.5 ms)
+                    self.contact.slide(self.time_s - (steps - 1 - k) * step_s, step_s,
+                                       opening_m)
 
     def advance_powered(self, voltage_v: float, duration_s: float, powered_s: float) -> float:
         """Integrate ``duration_s`` as a board does: ``voltage_v`` for its first ``powered_s``
@@ -164,7 +170,8 @@ class Simulator:
         contact = self.contact
         if contact is not None:
             contact.settle(opening_m)   # a loose object is in equilibrium at any opening
-        key = (id(contact), None if contact is None else contact.normal_forces_n(opening_m))
+        key = (id(contact), None if contact is None else
+               (contact.normal_forces_n(opening_m), contact.state_key()))
         if key == self._cache_key:
             return self._cache
         if contact is None:
