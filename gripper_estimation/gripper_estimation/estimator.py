@@ -305,24 +305,25 @@ class ContactEstimator:
     def _check_input(self, raw: np.ndarray, saturated) -> str | None:
         if raw.shape != (GAUGE_COUNT,):
             return f'expected {GAUGE_COUNT} strains, got shape {raw.shape}'
-        bad = np.nonzero(~np.isfinite(raw))[0]
-        if bad.size:
-            return ', '.join(f'gauge {i + 1} reads {raw[i]}' for i in bad)
-        flags = np.zeros(GAUGE_COUNT, dtype=bool)
+        # As few array operations as the checks need: they run on every sample.
+        finite = np.isfinite(raw)
+        if not finite.all():
+            return ', '.join(f'gauge {i + 1} reads {raw[i]}' for i in np.flatnonzero(~finite))
+        flags = None
         if saturated is not None:
-            flags |= np.asarray(saturated, dtype=bool).reshape(-1)[:GAUGE_COUNT]
+            flags = np.asarray(saturated, dtype=bool).reshape(-1)[:GAUGE_COUNT]
         level = self.config.validity.saturation_strain
         if level is not None:
-            flags |= np.abs(raw) >= level
-        if np.any(flags):
-            return ', '.join(f'gauge {i + 1} saturated' for i in np.nonzero(flags)[0])
+            over = np.abs(raw) >= level
+            flags = over if flags is None else flags | over
+        if flags is not None and flags.any():
+            return ', '.join(f'gauge {i + 1} saturated' for i in np.flatnonzero(flags))
         if self._previous is not None:
-            same = raw == self._previous
-            self._same_count = np.where(same, self._same_count + 1, 0)
+            self._same_count = (self._same_count + 1) * (raw == self._previous)
         self._previous = raw
         limit = self.config.validity.stuck_samples - 1
         stuck = self._same_count >= limit
-        if np.any(stuck) and not np.all(stuck):
+        if stuck.any() and not stuck.all():
             return ', '.join(
                 f'gauge {i + 1} stuck at {raw[i]:.4g} for {self._same_count[i] + 1} samples'
                 for i in np.nonzero(stuck)[0]
