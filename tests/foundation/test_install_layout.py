@@ -11,7 +11,7 @@ PREFIX = pathlib.Path(sys.prefix)
 PACKAGES = {'gripper_driver': ['driver'], 'gripper_control': ['controller'],
             'gripper_estimation': ['estimator'], 'gripper_sim': ['virtual_device'],
             'gripper_msgs': [], 'gripper_description': [], 'gripper_common': [],
-            'gripper_bringup': ['gripper']}
+            'gripper_bringup': ['gripper', 'composed']}
 INTERFACES = ['msg/SensorReadings', 'msg/ArmatureCommand', 'msg/FingerContact',
               'msg/ContactEstimate', 'msg/GripperState', 'msg/SimGroundTruth',
               'srv/SetOpening', 'srv/SetForce', 'action/GripperCommand']
