@@ -254,8 +254,7 @@ class Supervisor:
         if intent.expected_width_m is None and self._last is not None:
             # a search may cover the whole stroke left at its slow speed
             self._deadline_s += max(self._last.opening_m - self.stroke_min_m, 0.0) / \
-                self.config.search_speed_for_m_per_s(intent.force_n,
-                                                     self.model.reflected_mass_kg)
+                self._search_speed_m_per_s()
         self.regulator.regrasps = 0
         self._goal_approach_from_m = None
         self._approach_width_m = intent.expected_width_m

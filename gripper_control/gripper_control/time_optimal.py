@@ -24,7 +24,7 @@ continuously; a slew limit ramps +U to -U instead of jumping.
 One switch. The speed loop alone, fed a speed estimate with the noise of a differentiated
 0.07 mm potentiometer count, swung the voltage across zero 5-16 times while braking. So each
 move runs in sign phases (:class:`Phase`): TRAVEL drives at +U until the switching test
-(on the speed averaged over ``TRAVEL_SPEED_TAU_S``), BRAKE keeps the voltage on the braking
+(on the speed brought forward by ``TRAVEL_SPEED_LEAD_S``), BRAKE keeps the voltage on the braking
 side or at 0 V while the fingers still move, and FINAL, only if they come to rest short of the
 tolerance, creeps the rest at drive or 0 V, slow enough (``FINAL_COAST_FRACTION``) that 0 V
 stops it short. The loop's noise then moves the voltage between one side and zero: one sign
@@ -65,8 +65,8 @@ OVERSHOOT_FLOOR_M = 0.03e-3
 # The final creep's speed is at most this share of c2 d: at 0 V the fingers coast w / c2,
 # so a creep cut off anywhere stops short of the target by at least a fifth of the way left.
 FINAL_COAST_FRACTION = 0.8
-# The averaging time of the speed the switching test reads while travelling (_travel_speed).
-TRAVEL_SPEED_TAU_S = 0.03
+# How far ahead the switching test reads the speed while travelling (_travel_speed).
+TRAVEL_SPEED_LEAD_S = 0.03
 
 
 class Phase(enum.Enum):
@@ -267,7 +267,6 @@ class TimeOptimalPositioner:
         self._side_changes = 0      # changes of side in this move
         self._phase = Phase.TRAVEL  # the move's sign phase (_phase_voltage)
         self._move_direction = 0.0  # the sign of target - opening the phase set out with
-        self._travel_speed_m_per_s: float | None = None   # _travel_speed's average
 
     def set_target(self, opening_m: float) -> None:
         if self.target_m is None or opening_m != self.target_m:
@@ -281,8 +280,7 @@ class TimeOptimalPositioner:
     def _start_move(self) -> None:
         self.at_target = False
         self._rest_s = 0.0
-        self._phase, self._move_direction = Phase.TRAVEL, 0.0
-        self._travel_speed_m_per_s = None
+        self._restart_phase()
         self._forget_sides()
 
     def _forget_sides(self) -> None:
@@ -367,17 +365,14 @@ class TimeOptimalPositioner:
         error = self.target_m - opening_m
         if self.at_target and abs(error) > cfg.restart_error_m:
             self.at_target = False
-            self._phase, self._move_direction = Phase.TRAVEL, 0.0
-            self._travel_speed_m_per_s = None
+            self._restart_phase()
         overshot = False
         if not self.at_target:
             overshot = self._track_overshoot(error)
             if overshot and abs(error) > cfg.tolerance_m:
                 # past the target beyond the tolerance: back towards it, a move of its own
                 # (a limit cycle inside the tolerance stays in its phase, which then coasts)
-                self._phase, self._move_direction = Phase.TRAVEL, 0.0
-                self._travel_speed_m_per_s = None
-            self._travel_speed_m_per_s = None
+                self._restart_phase()
             # A leaky count, so that one noisy rate estimate does not restart the wait.
             if abs(error) <= cfg.tolerance_m and abs(velocity_m_per_s) <= cfg.rest_speed_m_per_s:
                 self._rest_s += dt_s
@@ -405,27 +400,24 @@ class TimeOptimalPositioner:
         limit = self.model.max_voltage_v
         u = min(max(u, -limit), limit)
         if self._phase == Phase.TRAVEL:
-            w_seen = self._travel_speed(w, limit, dt_s)   # travelling at +U
+            w_seen = self._travel_speed(w, limit)   # travelling at +U
             if w_seen < w_ref and slope != self._tail_slope_per_s():
                 u = limit     # bang-bang before the switch, not the speed loop's approach to it
         voltage_v = self._phase_voltage(direction * u, error, velocity_m_per_s)
         return PositioningOutput(voltage_v, False, w_ref < w or direction * voltage_v < 0.0,
                                  overshot)
 
-    def _travel_speed(self, speed_m_per_s: float, voltage_v: float, dt_s: float) -> float:
-        """The speed the switching test reads while travelling: the estimate averaged over
-        ``TRAVEL_SPEED_TAU_S`` and brought forward by the model's acceleration over that lag,
-        (c1 u - c2 w) tau. At the free speed the estimate's own noise (a potentiometer count
-        differentiated: 5 % of 8.9 mm/s seen) moved the switch by as much as 0.07 mm; the
-        average has a third of it."""
-        if self._travel_speed_m_per_s is None or dt_s <= 0.0:
-            self._travel_speed_m_per_s = speed_m_per_s
-        else:
-            gain = min(dt_s / TRAVEL_SPEED_TAU_S, 1.0)
-            self._travel_speed_m_per_s += gain * (speed_m_per_s - self._travel_speed_m_per_s)
-        average = self._travel_speed_m_per_s
-        acceleration = self.model.c1_m_per_v_s2 * voltage_v - self.model.c2_per_s * average
-        return average + TRAVEL_SPEED_TAU_S * acceleration
+    def _travel_speed(self, speed_m_per_s: float, voltage_v: float) -> float:
+        """The speed the switching test reads while travelling: the estimate brought forward
+        by the model's acceleration under ``voltage_v`` over ``TRAVEL_SPEED_LEAD_S``,
+        w + (c1 u - c2 w) lead. Zero at the free speed of the model; while the fingers still
+        gather speed it switches earlier, by the speed the observer has yet to see."""
+        acceleration = self.model.c1_m_per_v_s2 * voltage_v - self.model.c2_per_s * speed_m_per_s
+        return speed_m_per_s + TRAVEL_SPEED_LEAD_S * acceleration
+
+    def _restart_phase(self, direction: float = 0.0) -> None:
+        """TRAVEL again, setting out in ``direction`` (0: the sign of the next error)."""
+        self._phase, self._move_direction = Phase.TRAVEL, direction
 
     def _tail_slope_per_s(self) -> float:
         return self.config.tail_gain_per_s * self.gain_scale
@@ -448,8 +440,7 @@ class TimeOptimalPositioner:
         if self._phase != Phase.TRAVEL and past_m > self.config.tolerance_m and (
                 self._phase == Phase.FINAL or moving_m_per_s <= self.config.rest_speed_m_per_s):
             # At rest (or creeping) beyond the tolerance past the target: a move back.
-            self._phase, self._move_direction = Phase.TRAVEL, -self._move_direction
-            self._travel_speed_m_per_s = None
+            self._restart_phase(-self._move_direction)
             return voltage_v
         if self._phase == Phase.TRAVEL:
             if along < 0.0:

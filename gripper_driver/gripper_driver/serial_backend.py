@@ -192,10 +192,11 @@ class SerialBackend(Backend):
 def read_available(port: serial.Serial) -> bytes:
     """What the port holds now, waiting at most ``READ_WAIT_S`` for the first byte: one wait
     and one read, however many frames arrived. (pyserial's ``read`` asked for the bytes
-    waiting, one ioctl, and then read only those, so a frame caught mid-write took two rounds;
-    it cost 37 % of the driver's CPU at 500 Hz, measured with py-spy.) A port that says it is
-    ready and gives nothing has hung up (pyserial says the same), and a port closed under the
-    call fails with a ValueError or TypeError (no file descriptor)."""
+    waiting, one ioctl, and then read only those, so a frame caught mid-write took two rounds.
+    The reader thread uses about 9 % of a core at 500 Hz by its own CPU counter, and this
+    measured no change in the driver's CPU.) A port that says it is ready and gives nothing
+    has hung up (pyserial says the same), and a port closed under the call fails with a
+    ValueError or TypeError (no file descriptor)."""
     fd = port.fileno()
     ready, _, _ = select.select([fd], [], [], READ_WAIT_S)
     if not ready:

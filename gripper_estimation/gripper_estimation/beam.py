@@ -145,8 +145,8 @@ def holding_force_matrix(sections: BeamSections) -> np.ndarray:
     """The (2, 8) matrix of eq. 4.45: row i gives finger i + 1's F_z from gauges 1-8, built
     from :func:`holding_force_n` itself (read-only)."""
     matrix = np.zeros((2, 8))
+    unit = np.eye(8)
     for i in range(2):
-        unit = np.eye(8)
         matrix[i] = holding_force_n(sections, unit[4 * i + LOWER], unit[4 * i + UPPER])
     matrix.setflags(write=False)
     return matrix
