@@ -140,8 +140,9 @@ class ControllerConfig:
         ``search_speed_m_per_s``. At the defaults (k_max 5e6 N/m, theta 0.1, margin 1) that
         is 34 um/s for 5 N, 87 um/s for 12 N and 183 um/s for 25 N. The bound counts neither
         the motor's electrical damping nor the screw's friction, which take part of the
-        energy: measured (bench/bench_force.py), twice these speeds met the goals at 5 and
-        12 N but crossed the 25 N band five times on the stiffest object."""
+        energy: measured on bench_force's cases with the margin patched to 2 (a diagnostic,
+        beyond this parameter's range), twice these speeds met the goals at 5 and 12 N but
+        crossed the 25 N band five times on the stiffest object."""
         peak_n = (1.0 + self.search_overshoot_fraction) * target_n
         contact_n = min(self.approach_contact_threshold_n, 0.5 * target_n)
         impact_n = math.sqrt(max(peak_n ** 2 - contact_n ** 2, 0.0))
