@@ -136,6 +136,8 @@ def tune_pid(quick: bool) -> tuple[float, float, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--quick', action='store_true', help='fewer moves, coarser PID grid')
+    parser.add_argument('--switch-seeds', type=int, default=5,
+                        help='seeds of the ideal-plant switch-point summary (0: none)')
     args = parser.parse_args()
     wall = time.time()
     distances = (0.005, 0.02, 0.07) if args.quick else (0.005, 0.01, 0.02, 0.05, 0.07)
@@ -169,7 +171,24 @@ def main() -> None:
                       f'{r["settle"]:8.3f} {r["ratio"]:6.3f} {r["overshoot"] * 1e3:8.3f} '
                       f'{r["final"] * 1e3:8.3f} {r["changes"]:7d} {r["switch"] * 1e3:9.3f} '
                       f'{r["optimum"] * 1e3:6.3f}  {"meets" if ok else "MISSES"}')
+    if args.switch_seeds > 0:
+        switch_summary(distances, args.switch_seeds)
     print(f'wall time {time.time() - wall:.1f} s')
+
+
+def switch_summary(distances, seeds: int) -> None:
+    """Where the time-optimal controller begins to brake on the ideal plant, against the
+    minimum-time distance, over ``seeds`` seeds of the sensors' noise."""
+    errors = []
+    for seed in range(seeds):
+        for dist in distances:
+            r = run_move(time_optimal, dist, ideal=True, seed=seed)
+            errors.append(r['switch'] - r['optimum'])
+    errors_mm = 1e3 * np.asarray(errors)
+    print(f'switch - minimum-time distance, ideal plant, {len(errors)} moves (seeds 0-'
+          f'{seeds - 1}): mean {np.mean(errors_mm):+.3f} mm, worst {np.max(np.abs(errors_mm)):.3f}'
+          f' mm, {int(np.sum(np.abs(errors_mm) > SWITCH_GOAL_M * 1e3))} beyond '
+          f'{SWITCH_GOAL_M * 1e3:.2f} mm')
 
 
 if __name__ == '__main__':
