@@ -117,6 +117,9 @@ class ControllerState:
     at_target: bool
     stalled: bool
     detail: str
+    slip_reflex_armed: bool = False
+    slip_reflex_steps: int = 0
+    slipping: bool = False
 
 
 @dataclass(frozen=True)
@@ -292,19 +295,28 @@ class GripperController:
                               f'{intent.max_force_n:.2f} N on contact')
 
     def set_force(self, force_n: float | None = None, level: int | str | None = None,
-                  expected_width_m: float | None = None) -> Reply:
-        """SetForce: close until contact, then regulate (level 0/None = custom force)."""
+                  expected_width_m: float | None = None, slip_reflex: int | None = None
+                  ) -> Reply:
+        """SetForce: close until contact, then regulate (level 0/None = custom force;
+        slip_reflex one of SetForce's REFLEX_* constants, None = the parameter)."""
         refused = self._refuse_in_fault()
         if refused:
             return refused
         intent, refusal = validate_force_intent(force_n, level, expected_width_m,
-                                                self.description.stroke, self.config)
+                                                self.description.stroke, self.config,
+                                                slip_reflex)
         if refusal:
             return refusal
         self.supervisor.accept_force(intent)
         width = ('unknown width' if intent.expected_width_m is None
                  else f'expected width {intent.expected_width_m:.4f} m')
-        return Reply.accepted(f'grasping with {intent.force_n:.2f} N ({width})')
+        reflex = ', slip reflex on' if intent.slip_reflex else ''
+        return Reply.accepted(f'grasping with {intent.force_n:.2f} N ({width}{reflex})')
+
+    def observe_slip(self, stamp_s: float, report) -> None:
+        """The estimator's slip report for the sample stamped ``stamp_s``
+        (:meth:`gripper_control.slip_reflex.SlipReflex.observe`)."""
+        self.supervisor.reflex.observe(stamp_s, report)
 
     def stop(self) -> Reply:
         """Stop moving and hold with zero voltage (the self-locking screw keeps the force)."""
@@ -508,4 +520,5 @@ class GripperController:
             holding_force_n=self.reported_force_n() if e else nan,
             target_force_n=nan if sup.target_force_n is None else sup.target_force_n,
             voltage_v=self.voltage_v, at_target=at_target, stalled=sup.stalled,
-            detail=sup.detail)
+            detail=sup.detail, slip_reflex_armed=sup.reflex.armed,
+            slip_reflex_steps=sup.reflex.steps, slipping=sup.reflex.slipping)

@@ -176,6 +176,19 @@ class ForceRegulator:
         self._stop_prediction = None
         self._enter(Phase.SETTLING if settle_first else Phase.CLOSING)
 
+    def raise_target(self, target_n: float) -> None:
+        """A higher target for the grasp being regulated (the slip reflex): CLOSING goes on
+        towards it, SETTLING judges against it, HELD closes at once from the held force plus
+        the friction learnt at the last stop, as a held force that fell would (the force
+        held is known: no settling first). Raising needs no re-grasp: closing across the
+        backlash can only add force."""
+        self.target_n = target_n
+        if self.phase == Phase.HELD:
+            held_n = self._average_n if self._average_n is not None else 0.0
+            self._enter(Phase.CLOSING)
+            self._history.clear()
+            self.drive_n = max(held_n, 0.0) + self.friction_n
+
     def _enter(self, phase: Phase) -> None:
         self.phase = phase
         self._phase_s = 0.0

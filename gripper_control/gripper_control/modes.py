@@ -16,6 +16,12 @@ from enum import IntEnum
 from gripper_common.reasons import coded, parse_coded
 from gripper_control.config_fields import param, parameter_specs
 from gripper_control.force_control import ForceControlConfig
+from gripper_control.slip_reflex import (
+    REFLEX_OFF,
+    REFLEX_ON,
+    REFLEX_PARAMETER,
+    SlipReflexConfig,
+)
 from gripper_control.time_optimal import PositioningConfig
 from gripper_description.description import ParameterSpec, StrokeParams
 from gripper_estimation.tare import TareConfig
@@ -107,10 +113,11 @@ class ControllerConfig:
                                    '(stale_data), s')
     fault_recovery_s: float = param(0.5, 0.0, 60.0, 'fresh, fault-free data for this long '
                                     'leaves FAULT for IDLE, s')
-    # Sections: ROS parameters positioning.* and force.*; the force zero is not a parameter
-    # (docs/controller-parameters.md#force-zero).
+    # Sections: ROS parameters positioning.*, force.* and slip_reflex.*; the force zero is not
+    # a parameter (docs/controller-parameters.md#force-zero).
     positioning: PositioningConfig = field(default_factory=PositioningConfig)
     force: ForceControlConfig = field(default_factory=ForceControlConfig)
+    slip_reflex: SlipReflexConfig = field(default_factory=SlipReflexConfig)
     force_zero: TareConfig = field(default_factory=lambda: TareConfig(
         drift_time_constant_s=5.0, drift_max_rate_per_s=0.1, holdoff_s=0.5))
 
@@ -166,10 +173,12 @@ class OpeningIntent:
 
 @dataclass(frozen=True)
 class ForceIntent:
-    """Close until contact, then regulate the holding force."""
+    """Close until contact, then regulate the holding force; with ``slip_reflex``, grip
+    harder while slip is reported on the held object (:mod:`gripper_control.slip_reflex`)."""
 
     force_n: float
     expected_width_m: float | None = None
+    slip_reflex: bool = False
 
 
 @dataclass(frozen=True)
@@ -189,6 +198,7 @@ class Refusal(enum.StrEnum):
     OUT_OF_STROKE = 'out_of_stroke'         # an opening or expected width outside the stroke
     FORCE_OUT_OF_RANGE = 'force_out_of_range'   # a force or max_force outside (0, max_force_n]
     BAD_LEVEL = 'bad_level'                 # a SetForce level that is none of 0-3
+    BAD_SLIP_REFLEX = 'bad_slip_reflex'     # a SetForce slip_reflex that is none of 0-2
     MISSING_FORCE = 'missing_force'         # a custom level without a force value
     IN_FAULT = 'in_fault'                   # the controller is in FAULT
     NO_SENSOR_DATA = 'no_sensor_data'       # the node has not received a sample yet
@@ -353,12 +363,20 @@ def read_joint_command(names: list[str], positions: list[float], velocities: lis
 
 def validate_force_intent(force_n: float | None, level: int | str | None,
                           expected_width_m: float | None, stroke: StrokeParams,
-                          config: ControllerConfig) -> tuple[ForceIntent | None, Reply | None]:
-    """Check a set_force request (expected width 0 or None = unknown): (intent, None) or
-    (None, refusal)."""
+                          config: ControllerConfig, slip_reflex: int | None = None
+                          ) -> tuple[ForceIntent | None, Reply | None]:
+    """Check a set_force request (expected width 0 or None = unknown; slip_reflex one of
+    SetForce's REFLEX_* constants, None or REFLEX_PARAMETER = the parameter
+    ``slip_reflex.enabled``): (intent, None) or (None, refusal)."""
     force, refusal = resolve_level(level, force_n, config)
     if refusal:
         return None, refusal
+    choice = REFLEX_PARAMETER if slip_reflex is None else slip_reflex
+    if isinstance(choice, bool) or choice not in (REFLEX_PARAMETER, REFLEX_ON, REFLEX_OFF):
+        return None, Reply.refused(
+            Refusal.BAD_SLIP_REFLEX, f'slip_reflex {choice!r} is none of {REFLEX_PARAMETER} '
+            f'(the parameter slip_reflex.enabled), {REFLEX_ON} (on), {REFLEX_OFF} (off)')
+    reflex = config.slip_reflex.enabled if choice == REFLEX_PARAMETER else choice == REFLEX_ON
     if expected_width_m is not None:
         refusal = _finite('expected_width', expected_width_m)
         if refusal:
@@ -369,15 +387,17 @@ def validate_force_intent(force_n: float | None, level: int | str | None,
             return None, Reply.refused(
                 Refusal.OUT_OF_STROKE, f'expected_width {expected_width_m:.4g} m is outside the '
                 f'stroke {stroke.min_opening_m:.4g}-{stroke.max_opening_m:.4g} m (0 = unknown)')
-    return ForceIntent(force, expected_width_m), None
+    return ForceIntent(force, expected_width_m, reflex), None
 
 
 def controller_parameter_specs() -> list[ParameterSpec]:
     """The ROS parameters of the controller's configuration: ControllerConfig's fields, then
-    ``positioning.*`` and ``force.*`` (every one read-only, with its range and description)."""
+    ``positioning.*``, ``force.*`` and ``slip_reflex.*`` (every one read-only, with its range
+    and description)."""
     return (parameter_specs(ControllerConfig)
             + parameter_specs(PositioningConfig, 'positioning.')
-            + parameter_specs(ForceControlConfig, 'force.'))
+            + parameter_specs(ForceControlConfig, 'force.')
+            + parameter_specs(SlipReflexConfig, 'slip_reflex.'))
 
 
 def controller_config(values: dict) -> ControllerConfig:
@@ -389,4 +409,5 @@ def controller_config(values: dict) -> ControllerConfig:
                                if f'{prefix}{f.name}' in values})
     return replace(section(ControllerConfig, ''),
                    positioning=section(PositioningConfig, 'positioning.'),
-                   force=section(ForceControlConfig, 'force.'))
+                   force=section(ForceControlConfig, 'force.'),
+                   slip_reflex=section(SlipReflexConfig, 'slip_reflex.'))

@@ -15,6 +15,8 @@ ROS-free. Modes (gripper_msgs/GripperState numbers, :class:`gripper_control.mode
 - APPROACHING: travel time-optimally to just short of the expected width, then close slowly
   (:class:`gripper_control.force_control.ApproachController`) until the force shows contact.
 - FORCE_CONTROL -> HOLDING: the force loop, then 0 V in the dead band (self-locking screw).
+  A held grasp with its slip reflex armed goes back to FORCE_CONTROL at a higher target
+  while slip is reported (:mod:`gripper_control.slip_reflex`).
 - FAULT: set by the controller on a faulted or stale measurement; 0 V; intents refused. The
   first fault stays the detail (the root cause) until FAULT is left; later ones are kept
   beside it (``latest_fault``).
@@ -25,10 +27,11 @@ the only place the mode changes, and it refuses a change the table does not list
 from __future__ import annotations
 
 import collections
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from gripper_control.force_control import ApproachController, ForceRegulator
 from gripper_control.modes import ControllerConfig, ForceIntent, Mode, OpeningIntent
+from gripper_control.slip_reflex import SlipReflex, Step
 from gripper_control.time_optimal import PlantModel, TimeOptimalPositioner, minimum_time_s
 
 
@@ -109,7 +112,8 @@ TRANSITION_TABLE: tuple[tuple[frozenset[Mode], Mode, str], ...] = (
     (frozenset({Mode.POSITIONING}), Mode.FORCE_CONTROL, "contact on a goal's way: hold at its "
                                                         'max_force (_positioning)'),
     (frozenset({Mode.APPROACHING}), Mode.FORCE_CONTROL, 'contact (_approaching)'),
-    (_PRESSING, Mode.FORCE_CONTROL, 'the force is outside the hold band (_force)'),
+    (_PRESSING, Mode.FORCE_CONTROL, 'the force is outside the hold band (_force), or the slip '
+                                    'reflex raised the target (_reflex_raise)'),
     (_PRESSING, Mode.HOLDING, 'the force is inside the hold band (_force)'),
     (frozenset({Mode.POSITIONING}), Mode.STOPPED_ON_CONTACT, 'an unexpected contact, or a '
                                                              'stall (_stop_on_contact)'),
@@ -178,6 +182,8 @@ class Supervisor:
         self.regulator = ForceRegulator(model.blocked_force_n_per_v, model.max_voltage_v,
                                         self.config.force)
         self.stall = StallDetector(self.config.stall_window_s, self.config.stall_progress_m)
+        self.reflex = SlipReflex(self.config.slip_reflex)
+        self._reflex_raising = False   # FORCE_CONTROL towards a target the reflex raised
         self._mode = Mode.IDLE      # the initial mode; every change goes through _enter
         self.detail = 'idle'
         self.latest_fault: str | None = None   # in FAULT: the newest fault (detail: the first)
@@ -218,6 +224,8 @@ class Supervisor:
     def accept_opening(self, intent: OpeningIntent, goal: bool = False) -> None:
         now = self._now()
         self.intent = intent
+        self.reflex.arm(False)
+        self._reflex_raising = False
         self.target_opening_m = intent.opening_m
         self.target_force_n = None
         self.positioner.set_target(intent.opening_m)
@@ -246,6 +254,8 @@ class Supervisor:
     def accept_force(self, intent: ForceIntent) -> None:
         now = self._now()
         self.intent = intent
+        self.reflex.arm(intent.slip_reflex)
+        self._reflex_raising = False
         self.target_force_n = intent.force_n
         self.stalled = False
         self._goal = None
@@ -443,6 +453,12 @@ class Supervisor:
         return self.approach.step(e.opening_m, speed, dt_s)
 
     def _force(self, e: Estimate, dt_s: float) -> float:
+        # A grasp is held in HOLDING, and in the FORCE_CONTROL the reflex itself started.
+        held = self.mode == Mode.HOLDING or self._reflex_raising
+        step = self.reflex.step(held, e.sample_time_s, self.target_force_n,
+                                self.config.max_force_n)
+        if step is not None:
+            self._reflex_raise(e, step)
         contact_m = self._contact_opening_m
         if self.mode == Mode.FORCE_CONTROL and isinstance(self.intent, ForceIntent) and \
                 contact_m is not None and contact_m - e.opening_m > self.config.free_travel_m \
@@ -469,6 +485,7 @@ class Supervisor:
         """End what runs - intent, targets, deadline - before IDLE or FAULT; an open goal ends
         with ``reason``."""
         self.intent = None
+        self._reflex_raising = False
         self.positioner.clear()
         self.regulator.reset()
         self._goal_approach_from_m = None
@@ -484,6 +501,7 @@ class Supervisor:
         """Switch to the force loop; with ``keep_drive`` it resumes from the approach's drive
         (which already overcomes friction), capped at the target; with ``settle_first`` (the
         fingers already press) the held force is judged before anything moves."""
+        self._reflex_raising = False
         last = self._last
         drive = 0.0
         if keep_drive and last is not None and last.voltage_v < 0.0:
@@ -495,6 +513,18 @@ class Supervisor:
         self.regulator.start(self.target_force_n, drive, hold_off_s, settle_first=settle_first,
                              engaged_closing=engaged_closing)
         self._enter(Mode.FORCE_CONTROL, detail)
+
+    def _reflex_raise(self, e: Estimate, step: Step) -> None:
+        """The slip reflex's step: the force loop takes the held grip to the higher target
+        without letting go of it (:meth:`ForceRegulator.raise_target`); the intent keeps its
+        width and reflex, the grasp's deadline starts again."""
+        self.target_force_n = step.to_n
+        if isinstance(self.intent, ForceIntent):
+            self.intent = replace(self.intent, force_n=step.to_n)
+        self._deadline_s = e.time_s + self.config.grasp_timeout_s
+        self.regulator.raise_target(step.to_n)
+        self._reflex_raising = True
+        self._enter(Mode.FORCE_CONTROL, step.detail)
 
     def _end_travel(self) -> None:
         """No positioning move under way: the approach's travel (or a goal's move) is over
@@ -508,6 +538,7 @@ class Supervisor:
         """Open until the fingers are free, then close onto the object again at contact speed
         (ForceRegulator's docstring says why)."""
         cfg = self.config
+        self._reflex_raising = False
         self._contact_opening_m = None
         self._regrasp_clearing = True
         self._regrasp_since_s = e.time_s

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import math
 import pathlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -45,6 +45,7 @@ from gripper_description.description import GAUGE_COUNT, GripperDescription
 from gripper_estimation.beam import BeamSections, finger2_force, finger_holding_forces_n
 from gripper_estimation.calibrated_inverse import CalibratedSolver
 from gripper_estimation.contact_detection import ContactDetectionConfig, ContactDetector
+from gripper_estimation.face_load import FaceLoadTracker, SlipConfig, SlipReport
 from gripper_estimation.gauge_calibration import GaugeSensitivity
 from gripper_estimation.grasp import FingerContactView, GraspClass, GraspConfig, classify_grasp
 from gripper_estimation.inverse import ContactSolver, FaceExtent
@@ -98,7 +99,8 @@ class ContactEstimatorConfig:
     ``location_min_force_n`` / ``location_max_stddev_m``: below / above them a location is
     reported but not valid; ``model_file``: network for method "nn";
     ``calibration_file``: a gauge calibration (:meth:`GaugeSensitivity.save`) for method
-    "model" (None: the report's nominal coefficients).
+    "model" (None: the report's nominal coefficients); ``slip``: the slip warning
+    (:mod:`face_load`, on the nominal beam model whatever the method).
     """
 
     method: str = 'model'
@@ -116,6 +118,7 @@ class ContactEstimatorConfig:
     location_max_stddev_m: float = 0.002
     model_file: pathlib.Path = DEFAULT_MODEL_FILE
     calibration_file: pathlib.Path | None = None
+    slip: SlipConfig = field(default_factory=SlipConfig)
 
     def check(self) -> str | None:
         """Why this configuration is unusable (naming the field and bound), or None."""
@@ -139,7 +142,7 @@ class ContactEstimatorConfig:
                     'finite and > 0')
         if self.validity.stuck_samples < 2:
             return f'validity.stuck_samples={self.validity.stuck_samples} must be >= 2'
-        for part in (self.contact, self.grasp, self.tare):
+        for part in (self.contact, self.grasp, self.tare, self.slip):
             reason = part.check()
             if reason:
                 return reason
@@ -165,7 +168,8 @@ class FingerResult:
 
 @dataclass(frozen=True)
 class ContactResult:
-    """The estimate for one sample (fields map one to one onto gripper_msgs/ContactEstimate)."""
+    """The estimate for one sample (fields map one to one onto gripper_msgs/ContactEstimate;
+    ``slip`` onto its face_load, friction_use and slip fields)."""
 
     stamp_s: float
     fingers: tuple[FingerResult, FingerResult]
@@ -177,6 +181,7 @@ class ContactResult:
     valid: bool
     invalid_reason: str
     residual: float
+    slip: SlipReport = SlipReport.none()
 
 
 @dataclass(frozen=True)
@@ -285,6 +290,10 @@ class ContactEstimator:
             self.config.tare,
             FreeOpening.of(self.config.tare, description.stroke, self.config.grasp.object_width_m),
             self._finger_fz_unit_sd)
+        self.face_load = FaceLoadTracker(self.sections, self.config.slip,
+                                         self.config.strain_sigma,
+                                         self.config.strain_drift_per_sqrt_s)
+        self._pair: PairEstimate | None = None   # the last both-finger estimate
         self._short = RunningWindow(self.config.filter_samples, GAUGE_COUNT)
         self._long = RunningWindow(self.config.location_filter_samples, GAUGE_COUNT)
         self._long_contact: tuple[bool, bool] = (False, False)  # the state _long started in
@@ -365,7 +374,9 @@ class ContactEstimator:
         self._residual_scale = self._noise_share(len(self._short))
         if contact[0] and contact[1]:
             result = self._both(stamp_s, windows, opening_m)
+            result = self._slip(result, raw - self.zero.offsets)
         else:
+            self.face_load.unlock()
             result = self._at_most_one(stamp_s, windows, contact, fz, opening_m)
         self._last_result = result
         return result
@@ -401,6 +412,7 @@ class ContactEstimator:
         self.detector.reset()
         self._short.reset()
         self._long.reset()
+        self.face_load.unlock()
         return True, coded(verdict, f'tared on {used} readings: fingers free by {text}')
 
     def diagnostics(self) -> EstimatorDiagnostics:
@@ -657,8 +669,27 @@ class ContactEstimator:
             tangential_valid=True,
         )
 
+    def _slip(self, result: ContactResult, zeroed: np.ndarray) -> ContactResult:
+        """Both fingers touch: the face load from the contact points locked once the grasp
+        settled (:mod:`face_load`): a full location window, both locations determined, the
+        holding force steady over the window."""
+        tracker = self.face_load
+        if not tracker.locked:
+            if not (len(self._long) >= self.config.location_filter_samples and result.valid
+                    and result.fingers[0].location_valid
+                    and result.fingers[1].location_valid):
+                return result
+            long_mean = self._long.mean() - self.zero.offsets
+            held_n = float(np.mean(finger_holding_forces_n(self.sections, long_mean)))
+            if abs(result.holding_force_n - held_n) > \
+                    self.config.slip.lock_steady_fraction * abs(held_n):
+                return result
+            tracker.lock(result.stamp_s, self._pair.locations_m, long_mean, len(self._long))
+        return replace(result, slip=tracker.update(result.stamp_s, zeroed))
+
     def _both(self, stamp_s, windows, opening_m) -> ContactResult:
         estimate = self._pair_estimate(*windows)
+        self._pair = estimate
         force1 = estimate.force1_n
         forces = (force1, finger2_force(force1))
         fingers = tuple(

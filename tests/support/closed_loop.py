@@ -9,7 +9,10 @@ voltage is clamped at +/- max_voltage_v as the driver does and held for one peri
 the loop delay of DDS, a serial link and a loaded CPU. ``loss_probability`` drops that share
 of the samples before the controller (seeded): it is not stepped then, and the voltage it
 last commanded stays on the motor, as the driver holds it within its lease; its next step
-is told the time since its last one.
+is told the time since its last one. With an ``estimator`` (a
+:class:`gripper_estimation.estimator.ContactEstimator`) every sample also goes through it, as
+the estimator node takes every sample, and the controller is told its slip report
+(:meth:`GripperController.observe_slip`), as the controller node is by ``contact``.
 """
 from __future__ import annotations
 
@@ -52,8 +55,10 @@ class ClosedLoop:
     def __init__(self, simulator, controller: GripperController | None = None, *,
                  sample_rate_hz: float = 500.0, record: bool = True,
                  delay_samples: int = 0, loss_probability: float = 0.0,
-                 loss_seed: int = 0) -> None:
+                 loss_seed: int = 0, estimator=None) -> None:
         self.sim = simulator
+        self.estimator = estimator
+        self.contact = None             # the estimator's last result
         description = simulator.description
         self.controller = controller or GripperController(description)
         self.calibration = Calibration(description.potentiometer, description.bridge)
@@ -88,6 +93,10 @@ class ClosedLoop:
         saturated = np.flatnonzero((codes <= low) | (codes >= high))
         fault_reason = (f'strain channel(s) {[int(c) + 1 for c in saturated]} saturated'
                         if saturated.size else '')
+        if self.estimator is not None:
+            self.contact = self.estimator.update(raw.stamp_s, calibrated.strain,
+                                                 calibrated.opening_m)
+            self.controller.observe_slip(raw.stamp_s, self.contact.slip)
         return measurement_from_sample(calibrated, self.sections, opening_rate_m_per_s=rate,
                                        fault=bool(saturated.size), fault_reason=fault_reason)
 
