@@ -15,6 +15,8 @@ from gripper_common.transport import use_suite_transport
 
 EXIT_REFUSED, EXIT_USAGE, EXIT_NO_SUITE = 1, 2, 3
 LEVELS = {'low': 1, 'medium': 2, 'high': 3}
+# SetForce.srv slip_reflex: as the controller's parameter, on, off.
+SLIP_REFLEX = {'parameter': 0, 'on': 1, 'off': 2}
 
 
 def finite_float(text: str) -> float:
@@ -51,6 +53,9 @@ def build_parser() -> argparse.ArgumentParser:
     force.add_argument('force', type=finite_float, nargs='?')
     force.add_argument('--level', choices=sorted(LEVELS))
     force.add_argument('--width', type=finite_float, help='expected object width (m)')
+    force.add_argument('--slip-reflex', choices=list(SLIP_REFLEX), default='parameter',
+                       help='grip harder while the estimator reports slip (default: as the '
+                            "controller's slip_reflex.enabled)")
     commands.add_parser('stop', help='stop moving and hold')
     commands.add_parser('tare', help='zero the strain gauges when the evidence says the '
                         'fingers are free (refused in contact or with no evidence)')
@@ -127,7 +132,8 @@ def run_command(client, args) -> int:
         return report(client.set_opening(args.opening))
     if args.command == 'set-force':
         level = LEVELS[args.level] if args.level else 0
-        return report(client.set_force(args.force or 0.0, level, args.width or 0.0))
+        return report(client.set_force(args.force or 0.0, level, args.width or 0.0,
+                                       SLIP_REFLEX[args.slip_reflex]))
     if args.command == 'stop':
         return report(client.trigger('stop'))
     if args.command in ('tare', 'tare-free'):

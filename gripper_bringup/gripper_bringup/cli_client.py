@@ -68,9 +68,10 @@ class SuiteClient:
         reply = self._call(SetOpening, 'set_opening', SetOpening.Request(opening=opening_m))
         return reply.success, reply.message
 
-    def set_force(self, force_n: float, level: int, width_m: float) -> tuple[bool, str]:
+    def set_force(self, force_n: float, level: int, width_m: float,
+                  slip_reflex: int = SetForce.Request.REFLEX_PARAMETER) -> tuple[bool, str]:
         reply = self._call(SetForce, 'set_force', SetForce.Request(
-            force=force_n, level=level, expected_width=width_m))
+            force=force_n, level=level, expected_width=width_m, slip_reflex=slip_reflex))
         return reply.success, reply.message
 
     def trigger(self, relative: str) -> tuple[bool, str]:

@@ -18,7 +18,8 @@ latency: at 8.9 mm/s each millisecond of delay is 9 um of travel), or on a timer
 - one single-threaded executor: callbacks never run concurrently (the action's execute is a
   coroutine that awaits between feedbacks), so the core needs no lock;
 - the holding force is eq. 4.45 on the sensor strains (gripper_estimation.beam, the one
-  definition); ``contact`` from the estimator is only watched, for diagnostics;
+  definition); ``contact`` from the estimator is watched, for diagnostics, and read only
+  while a slip reflex is armed (gripper_control.slip_reflex: its slip verdict);
 - ``joint_states`` (sensor_msgs/JointState, sensor-data QoS), one per step, stamped with the
   sample it stepped on: position = opening (m), velocity = opening rate (m/s), effort =
   holding force (N). The controller publishes it, as ros2_control's joint state broadcaster
@@ -39,6 +40,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
+from rclpy.serialization import deserialize_message
 from rclpy.task import Future
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
@@ -57,6 +59,7 @@ from gripper_control.controller import (
     measurement_from_strain,
 )
 from gripper_control.mode_log import LogLevel, ModeChangeLog
+from gripper_control.slip_reflex import SlipObservation
 from gripper_control.modes import (
     JointCommand,
     Mode,
@@ -196,8 +199,14 @@ class ControllerNode(Node):
         if self._on_sample_step:
             self._step()
 
-    def _on_contact(self, _serialized: bytes) -> None:
+    def _on_contact(self, serialized: bytes) -> None:
+        """Watched for its arrival; read (deserialized) only while a slip reflex is armed,
+        for its slip verdict."""
         self._contact_s = time.monotonic()
+        if self.core.supervisor.reflex.armed:
+            message = deserialize_message(serialized, ContactEstimate)
+            self.core.observe_slip(header_stamp_s(message), SlipObservation(
+                bool(message.slip), float(message.face_load), float(message.friction_use)))
 
     def _reply(self, response, reply: Reply):
         """Fill a SetOpening/SetForce/Trigger response; a refusal's message is
@@ -225,8 +234,8 @@ class ControllerNode(Node):
     def _on_set_force(self, request, response):
         width = request.expected_width if request.expected_width != 0.0 else None
         force = request.force if request.level == SetForce.Request.CUSTOM else None
-        return self._intent(response, lambda: self.core.set_force(force, int(request.level),
-                                                                  width))
+        return self._intent(response, lambda: self.core.set_force(
+            force, int(request.level), width, int(request.slip_reflex)))
 
     def _on_stop(self, request, response):
         return self._intent(response, self.core.stop)
@@ -454,7 +463,9 @@ class ControllerNode(Node):
             opening_rate=state.opening_rate_m_per_s, target_opening=state.target_opening_m,
             holding_force=state.holding_force_n, target_force=state.target_force_n,
             armature_voltage=state.voltage_v, at_target=bool(state.at_target),
-            stalled=bool(state.stalled), detail=state.detail)
+            stalled=bool(state.stalled), detail=state.detail,
+            slip_reflex=bool(state.slip_reflex_armed),
+            slip_reflex_steps=int(state.slip_reflex_steps), slipping=bool(state.slipping))
         message.header.stamp = self.get_clock().now().to_msg()
         self.state_pub.publish(message)
 

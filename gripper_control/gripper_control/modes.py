@@ -372,7 +372,8 @@ def validate_force_intent(force_n: float | None, level: int | str | None,
     if refusal:
         return None, refusal
     choice = REFLEX_PARAMETER if slip_reflex is None else slip_reflex
-    if isinstance(choice, bool) or choice not in (REFLEX_PARAMETER, REFLEX_ON, REFLEX_OFF):
+    if isinstance(choice, bool) or not isinstance(choice, int) or \
+            choice not in (REFLEX_PARAMETER, REFLEX_ON, REFLEX_OFF):
         return None, Reply.refused(
             Refusal.BAD_SLIP_REFLEX, f'slip_reflex {choice!r} is none of {REFLEX_PARAMETER} '
             f'(the parameter slip_reflex.enabled), {REFLEX_ON} (on), {REFLEX_OFF} (off)')

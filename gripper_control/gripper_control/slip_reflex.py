@@ -40,6 +40,16 @@ class SlipReflexConfig:
 
 
 @dataclass(frozen=True)
+class SlipObservation:
+    """The slip fields of a gripper_msgs/ContactEstimate, as :meth:`SlipReflex.observe`
+    reads them."""
+
+    slipping: bool
+    face_load_n: float
+    friction_use: float
+
+
+@dataclass(frozen=True)
 class Step:
     """One raise of the target force, and why (for the state's detail)."""
 
@@ -62,6 +72,7 @@ class SlipReflex:
         self._friction_use = math.nan
         self._last_step_s = -math.inf
         self.at_max = False
+        self.last_step: Step | None = None
 
     def arm(self, armed: bool) -> None:
         """A new grasp: armed or not, no steps yet."""
@@ -69,6 +80,7 @@ class SlipReflex:
         self.steps = 0
         self.at_max = False
         self._last_step_s = -math.inf
+        self.last_step = None
 
     def observe(self, stamp_s: float, report) -> None:
         """A slip report stamped with its sample's time: any object with ``slipping``,
@@ -96,7 +108,8 @@ class SlipReflex:
         self._last_step_s = time_s
         self.at_max = new_n >= max_force_n
         limit = ' (max_force_n)' if self.at_max else ''
-        return Step(target_n, new_n,
-                    f'slip reflex step {self.steps}: {target_n:.2f} -> {new_n:.2f} N{limit} '
-                    f'(face load {self._face_load_n:.2f} N, friction use '
-                    f'{self._friction_use:.2f})')
+        self.last_step = Step(target_n, new_n,
+                              f'slip reflex step {self.steps}: {target_n:.2f} -> {new_n:.2f} N'
+                              f'{limit} (face load {self._face_load_n:.2f} N, friction use '
+                              f'{self._friction_use:.2f})')
+        return self.last_step

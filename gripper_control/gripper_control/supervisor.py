@@ -477,6 +477,8 @@ class Supervisor:
             if self.mode == Mode.HOLDING:
                 self._deadline_s = e.time_s + self.config.grasp_timeout_s
             self._enter(Mode.FORCE_CONTROL, out.detail)
+        if self.reflex.last_step is not None:   # the state says the reflex raised it
+            self.detail = f'{self.reflex.last_step.detail}; {self.detail}'
         return out.voltage_v
 
     # Helpers ----------------------------------------------------------------------------------

@@ -139,6 +139,18 @@ NODE_PARAMETERS = [
                   'a contact location whose stddev exceeds 2 mm (not determined) still counts as '
                   'away from the edges when this many stddevs around it lie inside the face '
                   'less the edge margin; stddevs', 0.0, 10.0),
+    ParameterSpec('slip_friction_coefficient', _DEFAULTS.slip.friction_coefficient,
+                  'the least static friction coefficient of the objects to hold: slip is '
+                  'warned at slip_warning_fraction of it', 0.01, 2.0),
+    ParameterSpec('slip_warning_fraction', _DEFAULTS.slip.warning_fraction,
+                  'slip is reported once the friction use (face load over the normal forces) '
+                  'exceeds this share of slip_friction_coefficient', 0.05, 1.0),
+    ParameterSpec('slip_min_probability', _DEFAULTS.slip.min_probability,
+                  'slip is reported when the friction use is above the warning level with at '
+                  'least this probability', 0.5, 0.999999),
+    ParameterSpec('slip_filter_samples', _DEFAULTS.slip.filter_samples,
+                  "moving-average window of the face load at the sensor rate, samples",
+                  1, 10000),
     ParameterSpec('object_width_m', 0.0,
                   'width of the object to hold, checked against the opening, m (0 = unknown, '
                   'no check)', 0.0, 0.2),
@@ -203,6 +215,10 @@ def estimator_config(values: Mapping[str, Any]) -> tuple[ContactEstimatorConfig 
                      free_opening_margin_m=values['tare_free_opening_margin_m'],
                      startup_s=values['startup_zero_s']),
         validity=replace(ValidityConfig(), residual_limit=values['residual_limit']),
+        slip=replace(_DEFAULTS.slip, friction_coefficient=values['slip_friction_coefficient'],
+                     warning_fraction=values['slip_warning_fraction'],
+                     min_probability=values['slip_min_probability'],
+                     filter_samples=values['slip_filter_samples']),
         model_file=model_path(values['model_file']),
         calibration_file=(pathlib.Path(values['calibration_file']).expanduser()
                           if values['calibration_file'].strip() else None),

@@ -88,6 +88,12 @@ def estimate_message(result: ContactResult, header: Header,
     message.valid = bool(result.valid)
     message.invalid_reason = result.invalid_reason
     message.residual = float(result.residual)
+    slip = result.slip
+    message.face_load = slip.face_load_n
+    message.face_load_stddev = slip.face_load_stddev_n
+    message.friction_use = slip.friction_use
+    message.slip = slip.slipping
+    message.slip_probability = slip.probability
     return message
 
 
@@ -119,6 +125,11 @@ def invalid_estimate(header: Header, reason: str, method: str,
         valid=False,
         invalid_reason=reason,
         residual=nan,
+        face_load=nan,
+        face_load_stddev=nan,
+        friction_use=nan,
+        slip=False,
+        slip_probability=0.0,
     )
 
 

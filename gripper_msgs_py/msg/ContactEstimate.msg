@@ -21,3 +21,12 @@ string method                         # model, decoupled or nn
 bool valid
 string invalid_reason
 float64 residual                      # normalised fit residual (about 1 = explained by gauge noise)
+
+# Slip (gripper_estimation.face_load). Once a grasp has settled its contact points are locked;
+# from then on a load along the faces reads as one: face_load counts from that moment (a load
+# already there reads as none). NaN (and slip false) while no grasp is tracked.
+float64 face_load                     # N, outside load along the faces carried by both fingers (+ towards the tips)
+float64 face_load_stddev              # N, gauge noise and the zero drift since the lock
+float64 friction_use                  # |face_load| / (sum of the normal forces): the least friction coefficient that holds it
+bool slip                             # slipping, or about to: friction_use above the estimator's warning level
+float64 slip_probability              # 0-1: how sure the estimator is that friction_use is above that level

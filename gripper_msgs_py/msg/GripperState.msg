@@ -20,3 +20,10 @@ float64 armature_voltage              # V, last commanded
 bool at_target
 bool stalled
 string detail                         # why the controller is in this mode
+
+# Slip reflex (gripper_control.slip_reflex): armed for this grasp (set_force's slip_reflex or
+# the parameter slip_reflex.enabled), how many times it raised the target force, and the
+# estimator's latest slip verdict as the controller saw it.
+bool slip_reflex
+uint32 slip_reflex_steps
+bool slipping

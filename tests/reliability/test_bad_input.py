@@ -147,15 +147,17 @@ class TestRequests:
         _judge(suite, reply, not _in_stroke(opening), before, f'set_opening({opening!r})')
 
     @FEW
-    @given(force=ANY_FLOAT, level=st.integers(0, 255), width=ANY_FLOAT)
-    def test_set_force_refuses_bad_requests(self, suite, force, level, width):
+    @given(force=ANY_FLOAT, level=st.integers(0, 255), width=ANY_FLOAT,
+           reflex=st.integers(0, 255))
+    def test_set_force_refuses_bad_requests(self, suite, force, level, width, reflex):
         before = suite.still()
-        reply = suite.ros.call(SetForce, '/set_force',
-                               SetForce.Request(force=force, level=level, expected_width=width))
-        bad = level > 3 or not math.isfinite(width) or (
+        reply = suite.ros.call(SetForce, '/set_force', SetForce.Request(
+            force=force, level=level, expected_width=width, slip_reflex=reflex))
+        bad = level > 3 or reflex > 2 or not math.isfinite(width) or (
             level == 0 and not (math.isfinite(force) and 0.0 < force <= MAX_FORCE_N)) or (
             width != 0.0 and not _in_stroke(width))
-        _judge(suite, reply, bad, before, f'set_force({force!r}, {level}, {width!r})')
+        _judge(suite, reply, bad, before,
+               f'set_force({force!r}, {level}, {width!r}, slip_reflex={reflex})')
 
     @FEW
     @given(calls=st.lists(st.sampled_from(['/stop', '/tare']), min_size=1, max_size=6))
