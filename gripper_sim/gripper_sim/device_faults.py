@@ -13,10 +13,12 @@ One command per control datagram; the reply is ``ok <what changed>`` or ``error 
     bad_checksum N                    corrupt the checksum of the next N frames
     rate HZ                           change the sample rate (1-5000)
     scenario NAME                     replace the object (a gripper_sim scenario)
-    status                            report voltage, opening, the larger true finger
-                                      normal force, the command counters and the voltage
-                                      of the last command frame (the voltage itself is
-                                      zeroed by the watchdog; that one is not)
+    status                            report simulated time, voltage, opening, the larger
+                                      true finger normal force, the command counters and
+                                      the voltage of the last command frame (the voltage
+                                      itself is zeroed by the watchdog; that one is not);
+                                      with an object that can slide, its slide (m), the
+                                      load along the faces (N) and whether it was lost
 """
 from __future__ import annotations
 
@@ -121,13 +123,18 @@ def apply_command(device, text: str) -> str:
             simulator.set_scenario(load_scenario(args[0]))
         elif name == 'status':
             truth = simulator.truth
-            return (f'ok voltage_v={device.voltage_v:.4f} opening_m={truth.opening_m:.6f} '
+            slider = simulator.contact.slider if simulator.contact is not None else None
+            slip = '' if slider is None else (
+                f' slide_m={slider.slide_m:.6f} face_load_n={slider.load_n:.4f} '
+                f'object_lost={int(slider.lost)}')
+            return (f'ok time_s={simulator.time_s:.4f} voltage_v={device.voltage_v:.4f} '
+                    f'opening_m={truth.opening_m:.6f} '
                     f'commands={device.commands} refused={device.refused_commands} '
                     f'last_command_v={device.last_command_v:.4f} '
                     f'command_age_s={time.monotonic() - device.last_command_s:.4f} '
                     f'finger_force_n={float(truth.force_n[:, 2].max()):.4f} '
                     f'peak_voltage_v={truth.peak_voltage_v:.3f} '
-                    f'overvoltage_count={truth.overvoltage_count}')
+                    f'overvoltage_count={truth.overvoltage_count}{slip}')
         else:
             return f'error unknown command {name!r}; see gripper_sim.device_faults'
     except (IndexError, ValueError) as error:
