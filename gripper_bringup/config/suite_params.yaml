@@ -14,6 +14,7 @@
 /**/contact_estimator:
   ros__parameters:
     method: model
+    slip_friction_coefficient: 0.3     # the least friction of the objects held: slip warned at 0.7 of it
 
 /**/gripper_controller:
   ros__parameters:
@@ -21,3 +22,4 @@
     low_force_n: 5.0
     medium_force_n: 12.0
     high_force_n: 25.0
+    slip_reflex.enabled: false         # set_force requests that leave the reflex to the parameter

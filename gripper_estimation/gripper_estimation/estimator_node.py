@@ -5,7 +5,9 @@ A thin node over the ROS-free :class:`~gripper_estimation.estimator.ContactEstim
 the opening and per-gauge saturation flags (from the bridge voltages at the A/D's limit codes)
 to the core and publishes, stamped with the sample's stamp:
 
-- ``contact`` (gripper_msgs/ContactEstimate, reliable, keep last 10), one per sample;
+- ``contact`` (gripper_msgs/ContactEstimate, reliable, keep last 10), one per sample, with
+  the slip warning of a held grasp (face load, friction use, slip and its probability:
+  :mod:`gripper_estimation.face_load`);
 - ``finger1/wrench``, ``finger2/wrench`` (geometry_msgs/WrenchStamped, sensor-data QoS) for
   valid estimates;
 - ``contact_markers`` (visualization_msgs/MarkerArray, reliable, keep last 1) for RViz or
@@ -39,7 +41,8 @@ Parameters (declared with ranges; the gripper description comes from DeclaredPar
 ``calibration_file`` (empty = the report's nominal gauge coefficients), ``markers_enabled``,
 ``marker_rate_hz``, ``finger1_frame_id`` / ``finger2_frame_id``, contact thresholds, noise
 sigma, filter window, residual limit, tare window and evidence, start-up zero, grasp-check
-thresholds.
+thresholds, the slip warning (``slip_friction_coefficient``, ``slip_warning_fraction``,
+``slip_min_probability``, ``slip_filter_samples``).
 A bad value or an unloadable model file at start-up ends the node (exit code 2, the reason
 names the parameter or the file). At run time a change is checked first (refused with a
 reason), then recorded; the next sensor sample rebuilds the core with it, keeping the tare.
