@@ -169,8 +169,12 @@ def format_message(topic: str, message) -> str:
             for i, f in enumerate(message.fingers))
         verdict = enum_name(GraspClass, message.grasp)
         validity = '' if message.valid else f'  INVALID: {message.invalid_reason}'
+        slip = ''
+        if math.isfinite(message.face_load):
+            slip = (f'  face load {message.face_load:+5.2f} N, friction use '
+                    f'{message.friction_use:.2f}{" SLIP" if message.slip else ""}')
         return (f'{stamp:.3f} {verdict:10s} F={message.holding_force:6.2f} N  {fingers}  '
-                f'{message.grasp_detail}{validity}')
+                f'{message.grasp_detail}{validity}{slip}')
     if topic == 'state':
         mode = enum_name(Mode, message.mode)
         return (f'{stamp:.3f} {mode:18s} opening={message.opening * 1e3:7.2f}'

@@ -1,6 +1,7 @@
 """The `gripper` command as a user runs it: up, set-opening, refusals, status, record, replay."""
 from __future__ import annotations
 
+import math
 import os
 import re
 import signal
@@ -12,7 +13,7 @@ from rclpy.qos import qos_profile_sensor_data
 
 from gripper_control.modes import Refusal
 from gripper_estimation.tare import TareEvidence
-from gripper_msgs.msg import GripperState, SensorReadings
+from gripper_msgs.msg import ContactEstimate, GripperState, SensorReadings
 from support.processes import executable, wait_until
 
 pytestmark = pytest.mark.system
@@ -36,7 +37,9 @@ def test_no_suite_running_is_a_clear_error_not_a_hang():
 @pytest.mark.parametrize('args,message', [(('set-opening', 'nan'), 'not a finite number'),
                                           (('set-opening', 'abc'), 'not a number'),
                                           (('set-force',), 'give a force'),
-                                          (('set-force', '5', '--level', 'low'), 'one of them')])
+                                          (('set-force', '5', '--level', 'low'), 'one of them'),
+                                          (('set-force', '5', '--slip-reflex', 'maybe'),
+                                           'invalid choice')])
 def test_bad_arguments_exit_2(args, message):
     result = gripper(*args)
     assert result.returncode == 2 and message in result.stderr
@@ -99,6 +102,24 @@ def test_tare_and_tare_free(ros, suite):
     line = next(text for text in status.stdout.splitlines() if text.startswith('holding force'))
     assert line.startswith('holding force: none, fingers free (f1 '), line
     assert 'zero within 2 sigma; tared at t=' in line, line
+
+
+def test_set_force_with_the_slip_reflex(ros, suite):
+    """`set-force --slip-reflex on` arms the reflex (the state says so), the grasp holds, and
+    `echo contact` shows the slip warning of the held object; then the fingers open again."""
+    states = ros.subscribe(GripperState, f'{NAMESPACE}/state', 10)
+    result = gripper('set-force', '5', '--width', '0.03', '--slip-reflex', 'on')
+    assert result.returncode == 0, result.stderr
+    assert 'slip reflex on' in result.stdout, result.stdout
+    states.wait_for(lambda m: m.mode == GripperState.HOLDING and m.slip_reflex, 40.0,
+                    'HOLDING with the reflex armed')
+    contact = ros.subscribe(ContactEstimate, f'{NAMESPACE}/contact', 10)
+    contact.wait_for(lambda m: math.isfinite(m.face_load), 10.0, 'the held grasp tracked')
+    echo = gripper('echo', 'contact', '--count', '1')
+    assert echo.returncode == 0, echo.stderr
+    assert 'face load' in echo.stdout and 'friction use' in echo.stdout, echo.stdout
+    assert gripper('set-opening', '0.06').returncode == 0
+    states.wait_for(lambda m: m.at_target and not m.slip_reflex, 20.0, 'open again, disarmed')
 
 
 def test_echo_prints_messages(suite):
