@@ -25,6 +25,7 @@ import math
 import time
 
 import common  # noqa: F401  (puts tests/ on the path)
+
 from gripper_control.controller import GripperController
 from gripper_control.modes import Mode
 from gripper_control.slip_reflex import REFLEX_OFF, REFLEX_ON

@@ -59,7 +59,6 @@ from gripper_control.controller import (
     measurement_from_strain,
 )
 from gripper_control.mode_log import LogLevel, ModeChangeLog
-from gripper_control.slip_reflex import SlipObservation
 from gripper_control.modes import (
     JointCommand,
     Mode,
@@ -70,6 +69,7 @@ from gripper_control.modes import (
     read_joint_command,
     validate_opening_intent,
 )
+from gripper_control.slip_reflex import SlipObservation
 from gripper_description.description import ParameterSpec
 from gripper_estimation.beam import BeamSections
 from gripper_msgs.action import GripperCommand

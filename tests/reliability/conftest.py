@@ -5,27 +5,16 @@ import time
 
 import pytest
 
-from support.reliability import (
-    GRASP_DEVICE_ARGS,
-    DiagnosticsWatch,
-    Gripper,
-    Rig,
-    start_serial_suite,
-)
-from support.suite import VirtualDevice
+from support.reliability import GRASP_DEVICE_ARGS, DiagnosticsWatch, Rig, watched_serial_suite
 
 
 @pytest.fixture
 def rig(ros, launch, safety_monitor):
     """A fresh suite for each test: a fault (or a killed process) of one test cannot leak into
     the next. The safety monitor takes the truth (force on the object) from the device."""
-    device = VirtualDevice(launch, *GRASP_DEVICE_ARGS)
-    safety_monitor.watch_device(device)
-    processes = start_serial_suite(ros, launch, device)
-    gripper = Gripper(ros)
-    diagnostics = DiagnosticsWatch(ros)
-    gripper.wait_idle_with_data()
-    return Rig(device, processes, gripper, diagnostics, launch)
+    device, processes, gripper = watched_serial_suite(ros, launch, safety_monitor,
+                                                      *GRASP_DEVICE_ARGS)
+    return Rig(device, processes, gripper, DiagnosticsWatch(ros), launch)
 
 
 @pytest.fixture

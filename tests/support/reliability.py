@@ -55,6 +55,18 @@ def start_serial_suite(ros, launch, device: VirtualDevice, *driver_params: str,
     return ready_all(startings)
 
 
+def watched_serial_suite(ros, launch, safety_monitor, *device_args: str):
+    """A virtual device started with ``device_args`` under the safety monitor (its truth
+    from the device), the serial suite on it, and a :class:`Gripper` once the controller is
+    IDLE with sensor data: (device, processes, gripper)."""
+    device = VirtualDevice(launch, *device_args)
+    safety_monitor.watch_device(device)
+    processes = start_serial_suite(ros, launch, device)
+    gripper = Gripper(ros)
+    gripper.wait_idle_with_data()
+    return device, processes, gripper
+
+
 def launch_serial_driver(ros, launch, device: VirtualDevice, *driver_params: str,
                          namespace: str = '', label: str = 'driver') -> Starting:
     return launch_driver(ros, launch, *SERIAL_DRIVER_PARAMS, f'serial.port:={device.link}',

@@ -15,7 +15,7 @@ import pytest
 from gripper_msgs.msg import GripperState
 from gripper_msgs.srv import SetForce
 from support.processes import wait_until
-from support.reliability import Gripper, start_serial_suite
+from support.reliability import watched_serial_suite
 from support.suite import VirtualDevice
 
 pytestmark = pytest.mark.system
@@ -30,11 +30,8 @@ GRASP_TIMEOUT_S = 40.0
 
 @pytest.fixture
 def serial_suite(ros, launch, safety_monitor):
-    device = VirtualDevice(launch, '--scenario', 'centred', '--initial-opening', '0.036')
-    safety_monitor.watch_device(device)
-    start_serial_suite(ros, launch, device)
-    gripper = Gripper(ros)
-    gripper.wait_idle_with_data()
+    device, _, gripper = watched_serial_suite(ros, launch, safety_monitor, '--scenario',
+                                              'centred', '--initial-opening', '0.036')
     return device, gripper
 
 

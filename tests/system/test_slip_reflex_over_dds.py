@@ -13,8 +13,7 @@ import pytest
 from gripper_msgs.msg import ContactEstimate, GripperState
 from gripper_msgs.srv import SetForce
 from support.processes import wait_until
-from support.reliability import Gripper, start_serial_suite
-from support.suite import VirtualDevice
+from support.reliability import watched_serial_suite
 
 pytestmark = pytest.mark.system
 
@@ -22,11 +21,8 @@ LOAD_FULL_S = 28.0 + 2.0      # the device's time by which the load is 8 N, and 
 
 
 def test_a_pulled_object_is_kept_by_the_reflex(ros, launch, safety_monitor):
-    device = VirtualDevice(launch, '--scenario', 'pulled', '--initial-opening', '0.036')
-    safety_monitor.watch_device(device)
-    start_serial_suite(ros, launch, device)
-    gripper = Gripper(ros)
-    gripper.wait_idle_with_data()
+    device, _, gripper = watched_serial_suite(ros, launch, safety_monitor, '--scenario',
+                                              'pulled', '--initial-opening', '0.036')
     contact = ros.subscribe(ContactEstimate, '/contact')
     reply = ros.call(SetForce, '/set_force', SetForce.Request(
         force=5.0, level=SetForce.Request.CUSTOM, expected_width=0.03,
