@@ -1,0 +1,186 @@
+"""Identify the plant from its own motion: c1, c2, the Coulomb friction and the backlash.
+
+ROS-free. The time-optimal law, the braking point and the force feed-forward rest on c1 and c2
+of eq. 2.16 (SPEC §3), which the report took from its Table 1 and checked offline (Fig. 1).
+A real unit differs. With the fingers free, :class:`ExcitationPlan` applies voltage steps of
+both signs and three sizes around where the fingers stand, and :func:`fit_plant` fits the
+model that the positioner uses to the potentiometer's record of that motion:
+
+    motor side:  v' = -c2 v + c1 (u - U_c sgn v)      (eq. 2.16 with Coulomb friction)
+    fingers:     the motor side through a dead zone of width B (the gear backlash)
+
+U_c is the Coulomb friction as a voltage, F_c divided by the blocked force per volt: the
+dead zone friction puts in the voltage. The viscous friction adds b / M to c2. A motion alone
+cannot tell it from the back EMF's damping, and the driver has no current sensor, so the fitted
+c2 is the effective one, which is the one the positioner needs.
+
+The fit is an output-error one. The model is run through the applied voltages of the record,
+sample by sample: exact under a zero-order hold between samples, sticking when friction stops
+it, with the play of the backlash. It is compared with the measured openings, and the
+parameters are found by least squares (scipy.optimize.least_squares). The unknowns are c1, c2,
+U_c, B, the opening at the start, and where the motor started in the gap. Differentiating the
+record instead would not work: one potentiometer count is 0.069 mm, about four samples of
+travel at full speed. Standard deviations come from the Jacobian at the solution, scaled by the
+residual.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares, minimize
+
+from gripper_control.time_optimal import PlantModel
+
+
+@dataclass(frozen=True)
+class ExcitationPlan:
+    """Voltage steps (V, each for ``step_s``); the default alternates the sign at 2, 4, 8, 16
+    and 24 V, so that the fingers swing out and back by at most ``travel_m()`` from the start.
+    The small steps weigh the friction (their speed is the most affected by it), the large ones
+    the time constant and the gain."""
+
+    step_voltages_v: tuple[float, ...] = (2.0, -2.0, 4.0, -4.0, 8.0, -8.0, 16.0, -16.0, 24.0, -24.0)
+    step_s: float = 0.8
+
+    def voltage_at(self, time_s: float) -> float | None:
+        """The voltage at ``time_s`` from the start; None once the plan is over."""
+        index = int(time_s // self.step_s) if time_s >= 0.0 else 0
+        if index >= len(self.step_voltages_v):
+            return None
+        return self.step_voltages_v[index]
+
+    @property
+    def duration_s(self) -> float:
+        return self.step_s * len(self.step_voltages_v)
+
+    def travel_m(self, model: PlantModel) -> tuple[float, float]:
+        """How far (closing, opening) the fingers may go from the start under the plan, on
+        ``model`` at steady speed (an upper bound: steps start from the previous speed's
+        opposite sign)."""
+        position, low, high = 0.0, 0.0, 0.0
+        for voltage in self.step_voltages_v:
+            position += model.free_speed_m_per_s(voltage) * self.step_s
+            low, high = min(low, position), max(high, position)
+        return -low, high
+
+
+@dataclass(frozen=True)
+class Estimate:
+    value: float
+    stddev: float
+
+
+@dataclass(frozen=True)
+class IdentifiedPlant:
+    """The fitted constants with their standard deviations, and the fit's quality."""
+
+    c1_m_per_v_s2: Estimate
+    c2_per_s: Estimate
+    friction_voltage_v: Estimate
+    backlash_m: Estimate
+    residual_rms_m: float
+    samples: int
+
+    def model(self, nominal: PlantModel) -> PlantModel:
+        """The controller's model with the identified c1 and c2 (the rest as ``nominal``)."""
+        return PlantModel(c1_m_per_v_s2=self.c1_m_per_v_s2.value, c2_per_s=self.c2_per_s.value,
+                          max_voltage_v=nominal.max_voltage_v,
+                          blocked_force_n_per_v=nominal.blocked_force_n_per_v,
+                          reflected_mass_kg=nominal.reflected_mass_kg)
+
+
+def simulate_openings(times_s: np.ndarray, voltages_v: np.ndarray, c1: float, c2: float,
+                      friction_v: float, backlash_m: float, start_m: float,
+                      gap_start: float) -> np.ndarray:
+    """The model's finger openings at ``times_s`` under ``voltages_v`` held from each sample
+    to the next (module docstring). ``gap_start`` in [-1, 1]: where in the gap the motor side
+    starts (-1: bearing on the closing side)."""
+    out = np.empty(len(times_s))
+    half_gap = 0.5 * backlash_m
+    fingers = start_m
+    motor = start_m + gap_start * half_gap
+    speed = 0.0
+    out[0] = fingers
+    for k in range(len(times_s) - 1):
+        h = times_s[k + 1] - times_s[k]
+        u = voltages_v[k]
+        if speed == 0.0:
+            if abs(u) <= friction_v:
+                out[k + 1] = fingers
+                continue
+            direction = 1.0 if u > 0.0 else -1.0
+        else:
+            direction = 1.0 if speed > 0.0 else -1.0
+        steady = c1 * (u - friction_v * direction) / c2
+        decay = math.exp(-c2 * h)
+        new_speed = steady + (speed - steady) * decay
+        if new_speed * direction < 0.0:       # friction stopped it within the step
+            rest_s = math.log((speed - steady) / (0.0 - steady)) / c2 if steady != 0.0 else h
+            rest_s = min(max(rest_s, 0.0), h)
+            motor += steady * rest_s + (speed - steady) * (1.0 - math.exp(-c2 * rest_s)) / c2
+            speed = 0.0
+        else:
+            motor += steady * h + (speed - steady) * (1.0 - decay) / c2
+            speed = new_speed
+        if motor - fingers > half_gap:
+            fingers = motor - half_gap
+        elif fingers - motor > half_gap:
+            fingers = motor + half_gap
+        out[k + 1] = fingers
+    return out
+
+
+def fit_plant(times_s, voltages_v, openings_m, nominal: PlantModel,
+              resolution_m: float = 6.9e-5) -> IdentifiedPlant:
+    """Fit c1, c2, U_c and B to a record (stamps, applied voltages, measured openings) of the
+    fingers moving free; ``nominal`` starts the search. ``resolution_m`` (one potentiometer
+    count) scales the residual."""
+    times = np.asarray(times_s, dtype=float) - float(times_s[0])
+    voltages = np.asarray(voltages_v, dtype=float)
+    openings = np.asarray(openings_m, dtype=float)
+    if not (times.shape == voltages.shape == openings.shape) or times.size < 50:
+        raise ValueError('need matching stamps, voltages and openings, at least 50 samples')
+    if not (np.all(np.isfinite(voltages)) and np.all(np.isfinite(openings))
+            and np.all(np.diff(times) > 0.0)):
+        raise ValueError('the record has non-finite values or stamps out of order')
+    scale = np.array([nominal.c1_m_per_v_s2, nominal.c2_per_s, 1.0, 1e-4, 1e-3, 1.0])
+    start = np.array([1.0, 1.0, 0.5, 0.5, float(np.mean(openings[:10])) / 1e-3, 0.0])
+
+    def residual(p):
+        c1, c2, friction, gap, start_m, gap_start = p * scale
+        model = simulate_openings(times, voltages, c1, c2, friction, gap, start_m, gap_start)
+        return (model - openings) / resolution_m
+
+    lower = [0.3, 0.3, 0.0, 0.0, -np.inf, -1.0]
+    upper = [3.0, 3.0, 5.0, 20.0, np.inf, 1.0]
+    solution = least_squares(residual, start, bounds=(lower, upper), diff_step=1e-4)
+    # The model's sticking and play make the cost rough on the scale of a finite difference,
+    # which can stop the gradient search early: a derivative-free polish from its answer.
+    polish = minimize(lambda p: float(residual(p) @ residual(p)), solution.x,
+                      method='Nelder-Mead', bounds=list(zip(lower, upper, strict=True)),
+                      options={'xatol': 1e-6, 'fatol': 1e-2, 'maxfev': 1200})
+    if polish.fun < 2.0 * solution.cost:
+        solution = least_squares(residual, polish.x, bounds=(lower, upper), diff_step=1e-3,
+                                 max_nfev=1)
+    values = solution.x * scale
+    dof = max(times.size - len(values), 1)
+    sigma2 = float(solution.fun @ solution.fun) / dof
+    # Parameters held at a bound (the gap's start side, typically) are fixed for the
+    # covariance: their columns would make it singular.
+    free = solution.active_mask == 0
+    stddevs = np.zeros(len(values))
+    jac = solution.jac[:, free]
+    try:
+        covariance = np.linalg.inv(jac.T @ jac) * sigma2
+        stddevs[free] = np.sqrt(np.clip(np.diag(covariance), 0.0, None)) * scale[free]
+    except np.linalg.LinAlgError:
+        stddevs[:] = math.inf
+    return IdentifiedPlant(
+        c1_m_per_v_s2=Estimate(float(values[0]), float(stddevs[0])),
+        c2_per_s=Estimate(float(values[1]), float(stddevs[1])),
+        friction_voltage_v=Estimate(float(values[2]), float(stddevs[2])),
+        backlash_m=Estimate(float(values[3]), float(stddevs[3])),
+        residual_rms_m=math.sqrt(sigma2) * resolution_m,
+        samples=int(times.size))

@@ -1,0 +1,98 @@
+"""Simulated units that differ from the description: their own motor, friction and backlash.
+
+ROS-free. A real gripper does not match the report's Table 1: motors, screws and friction
+differ from unit to unit and change with wear. :meth:`PlantUnit.draw` makes a seeded unit whose
+c1 and c2 (eq. 2.16) are scaled by factors drawn uniformly within ``UnitSpread`` (+/-20 % by
+default), with its Coulomb and viscous friction and its backlash drawn in ranges measured on
+small DC gearmotor and lead-screw stages. The simulator runs on the unit's description and plant
+settings; the suite's nodes keep the nominal description, so they are not told.
+
+How the scaling reaches the motor constants (the description's formulas, eq. 2.16):
+c1 = mu rho k_i K / (M R_a) and c2 = c1 K k_b. The unit's rotor inertia is set so that
+M = K^2 J_m + m becomes M / f1 (c1 scaled by f1), and its back-EMF constant by f2 / f1 (c2
+scaled by f2). The blocked force per volt, mu rho K k_i / R_a, is unchanged.
+
+The unit's true constants, as an identification should find them (:meth:`PlantUnit.truth`):
+c1; the effective c2 + b / M, since the viscous friction b adds to the damping of the back EMF
+and a motion alone cannot tell the two apart; the Coulomb friction as the voltage it takes,
+F_c / (blocked force per volt); the backlash.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from gripper_description.description import GripperDescription
+from gripper_sim.plant import PlantConfig
+
+
+@dataclass(frozen=True)
+class UnitSpread:
+    """How far a unit may lie from the description: c1 and c2 scaled by 1 +/- the fractions
+    (uniform); friction and backlash uniform in the ranges (min, max)."""
+
+    c1_fraction: float = 0.2
+    c2_fraction: float = 0.2
+    coulomb_friction_n: tuple[float, float] = (5.0, 20.0)
+    viscous_friction_n_s_per_m: tuple[float, float] = (1000.0, 4000.0)
+    backlash_m: tuple[float, float] = (20e-6, 100e-6)
+
+
+@dataclass(frozen=True)
+class UnitTruth:
+    """What an identification of the unit should find."""
+
+    c1_m_per_v_s2: float
+    c2_per_s: float                 # effective: back EMF and viscous friction
+    friction_voltage_v: float       # Coulomb friction as a voltage, F_c / (N/V blocked)
+    backlash_m: float
+
+
+@dataclass(frozen=True)
+class PlantUnit:
+    """A simulated unit: the description and plant settings the simulator runs on."""
+
+    description: GripperDescription
+    plant: PlantConfig
+    c1_scale: float
+    c2_scale: float
+
+    @classmethod
+    def draw(cls, nominal: GripperDescription, seed: int,
+             spread: UnitSpread | None = None) -> PlantUnit:
+        spread = spread or UnitSpread()
+        rng = np.random.default_rng(seed)
+        f1 = 1.0 + rng.uniform(-spread.c1_fraction, spread.c1_fraction)
+        f2 = 1.0 + rng.uniform(-spread.c2_fraction, spread.c2_fraction)
+        plant = PlantConfig(coulomb_friction_n=float(rng.uniform(*spread.coulomb_friction_n)),
+                            viscous_friction_n_s_per_m=float(
+                                rng.uniform(*spread.viscous_friction_n_s_per_m)),
+                            backlash_m=float(rng.uniform(*spread.backlash_m)))
+        return cls(scaled(nominal, f1, f2), plant, f1, f2)
+
+    def truth(self) -> UnitTruth:
+        d = self.description
+        return UnitTruth(
+            c1_m_per_v_s2=d.c1_m_per_v_s2,
+            c2_per_s=d.c2_per_s + self.plant.viscous_friction_n_s_per_m / d.reflected_mass_kg,
+            friction_voltage_v=self.plant.coulomb_friction_n / d.blocked_force_n_per_v,
+            backlash_m=self.plant.backlash_m)
+
+
+def scaled(nominal: GripperDescription, c1_factor: float, c2_factor: float
+           ) -> GripperDescription:
+    """The description with c1 and c2 scaled (module docstring: rotor inertia, back EMF)."""
+    if not (math.isfinite(c1_factor) and c1_factor > 0.0 and math.isfinite(c2_factor)
+            and c2_factor > 0.0):
+        raise ValueError(f'scale factors must be finite and > 0, got {c1_factor}, {c2_factor}')
+    k = nominal.screw_gain_rad_per_m
+    mass_kg = nominal.reflected_mass_kg / c1_factor
+    inertia = (mass_kg - nominal.transmission.moving_mass_kg) / (k * k)
+    motor = dataclasses.replace(
+        nominal.motor, rotor_inertia_kg_m2=inertia,
+        back_emf_constant_v_s_per_rad=nominal.motor.back_emf_constant_v_s_per_rad
+        * c2_factor / c1_factor)
+    return dataclasses.replace(nominal, motor=motor)

@@ -1,0 +1,118 @@
+"""Plant identification (gripper_control.identification) on simulated units it is not told.
+
+The units come from gripper_sim.units (their own motor constants, friction and backlash, the
+outside world); the record is what the driver would give: the simulator's potentiometer
+through the driver's calibration, at 500 Hz, under the plan's voltages.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from gripper_control.identification import ExcitationPlan, fit_plant, simulate_openings
+from gripper_control.time_optimal import PlantModel
+from gripper_driver.calibration import Calibration
+from gripper_sim.plant import PlantConfig
+from gripper_sim.scenario import load_scenario
+from gripper_sim.simulator import Simulator
+from gripper_sim.units import PlantUnit, UnitSpread
+
+PERIOD_S = 0.002
+
+
+def record(unit: PlantUnit, description, seed: int, plan: ExcitationPlan | None = None,
+           ideal_sensors: bool = False):
+    """Run the plan open loop on the unit from 4 cm: (stamps, voltages, openings)."""
+    plan = plan or ExcitationPlan()
+    scenario = dataclasses.replace(load_scenario('none'), initial_opening_m=0.04)
+    sim = Simulator(unit.description, scenario, seed=seed, plant_config=unit.plant)
+    calibration = Calibration(description.potentiometer, description.bridge)
+    for _ in range(25):
+        sim.advance(0.0, PERIOD_S)
+    start_s = sim.time_s
+    stamps, voltages, openings = [], [], []
+    while (voltage := plan.voltage_at(sim.time_s - start_s)) is not None:
+        sample = calibration.apply(sim.sample())
+        stamps.append(sample.raw.stamp_s)
+        voltages.append(voltage)
+        openings.append(sim.truth.opening_m if ideal_sensors else sample.opening_m)
+        sim.advance(voltage, PERIOD_S)
+    return stamps, voltages, openings
+
+
+def test_the_model_it_fits_is_eq_2_16_at_constant_voltage(description):
+    """No friction, no backlash: the model's step response is eqs 3.22-3.23."""
+    model = PlantModel.from_description(description)
+    times = np.arange(0.0, 1.0, PERIOD_S)
+    openings = simulate_openings(times, np.full(times.size, 12.0), model.c1_m_per_v_s2,
+                                 model.c2_per_s, 0.0, 0.0, 0.04, 0.0)
+    c1, c2, t = model.c1_m_per_v_s2, model.c2_per_s, times[-1]
+    expected = 0.04 + c1 * 12.0 / c2 * (t - (1.0 - math.exp(-c2 * t)) / c2)
+    assert openings[-1] == pytest.approx(expected, rel=1e-9)
+
+
+def test_an_exact_record_gives_the_units_constants(description):
+    unit = PlantUnit.draw(description, 11)
+    truth = unit.truth()
+    fit = fit_plant(*record(unit, description, 11, ideal_sensors=True),
+                    PlantModel.from_description(description), resolution_m=1e-6)
+    assert fit.c1_m_per_v_s2.value == pytest.approx(truth.c1_m_per_v_s2, rel=0.01)
+    assert fit.c2_per_s.value == pytest.approx(truth.c2_per_s, rel=0.01)
+    assert fit.friction_voltage_v.value == pytest.approx(truth.friction_voltage_v, rel=0.05)
+    assert fit.backlash_m.value == pytest.approx(truth.backlash_m, abs=3e-6)
+
+
+@pytest.mark.parametrize('seed', [0, 1, 2])
+def test_units_that_differ_are_identified_from_the_potentiometer(description, seed):
+    """Issue 19's goals on three units: c1 and c2 within 3 %, the friction within 10 %."""
+    unit = PlantUnit.draw(description, seed)
+    truth = unit.truth()
+    nominal = PlantModel.from_description(description)
+    fit = fit_plant(*record(unit, description, seed), nominal)
+    assert fit.c1_m_per_v_s2.value == pytest.approx(truth.c1_m_per_v_s2, rel=0.03)
+    assert fit.c2_per_s.value == pytest.approx(truth.c2_per_s, rel=0.03)
+    assert fit.friction_voltage_v.value == pytest.approx(truth.friction_voltage_v, rel=0.10)
+    assert fit.backlash_m.value == pytest.approx(truth.backlash_m, abs=10e-6)
+    model = fit.model(nominal)
+    assert model.c1_m_per_v_s2 == fit.c1_m_per_v_s2.value
+    assert model.blocked_force_n_per_v == nominal.blocked_force_n_per_v
+
+
+def test_a_unit_far_from_nominal_is_found(description):
+    spread = UnitSpread(c1_fraction=0.0, c2_fraction=0.0)
+    unit = dataclasses.replace(PlantUnit.draw(description, 4, spread),
+                               plant=PlantConfig(12.0, 2500.0, 6e-5))
+    far = dataclasses.replace(unit, description=dataclasses.replace(
+        unit.description, motor=dataclasses.replace(
+            unit.description.motor,
+            rotor_inertia_kg_m2=unit.description.motor.rotor_inertia_kg_m2 * 1.25)))
+    fit = fit_plant(*record(far, description, 4), PlantModel.from_description(description))
+    assert fit.c1_m_per_v_s2.value == pytest.approx(far.truth().c1_m_per_v_s2, rel=0.03)
+
+
+@pytest.mark.parametrize('bad', ['short', 'nan', 'order', 'shape'])
+def test_a_bad_record_is_refused(description, bad):
+    times = list(np.arange(0.0, 1.0, PERIOD_S))
+    voltages, openings = [1.0] * len(times), [0.04] * len(times)
+    if bad == 'short':
+        times, voltages, openings = times[:10], voltages[:10], openings[:10]
+    elif bad == 'nan':
+        openings[5] = math.nan
+    elif bad == 'order':
+        times[5] = times[3]
+    else:
+        voltages = voltages[:-1]
+    with pytest.raises(ValueError):
+        fit_plant(times, voltages, openings, PlantModel.from_description(description))
+
+
+def test_the_plan_says_how_far_it_moves(description):
+    plan = ExcitationPlan()
+    closing, opening = plan.travel_m(PlantModel.from_description(description))
+    assert closing == pytest.approx(0.0, abs=1e-9) and 0.005 < opening < 0.01
+    assert plan.voltage_at(0.0) == plan.step_voltages_v[0]
+    assert plan.voltage_at(plan.duration_s + 1e-9) is None
+    assert max(abs(v) for v in plan.step_voltages_v) <= 24.0
