@@ -83,16 +83,12 @@ def run_move(controller_factory, distance_m: float, ideal: bool, seed: int = 0,
     move = closing_move(sim, controller_factory(description), distance_m, 1.4 * t_star + 0.6,
                         delay_samples=delay_samples, loss_probability=loss_probability,
                         loss_seed=seed)
-    t, x, target = move.trace['time_s'], move.trace['opening_m'], move.target_m
-    overshoot = max(0.0, float(np.max(target - x)))   # closing move: beyond = below target
-    idx = np.flatnonzero(np.abs(x - target) > SETTLE_BAND_M)
-    settle = float(t[idx[-1] + 1]) if idx.size and idx[-1] + 1 < t.size else (
-        math.inf if idx.size else 0.0)
+    settle = move.settle_s(SETTLE_BAND_M)
     switch, speed = move.first_braking()
     optimum = braking_distance_m(PlantModel.from_description(description), speed) \
         if math.isfinite(speed) else math.nan
     return {'t_star': t_star, 'settle': settle, 'ratio': settle / t_star,
-            'overshoot': overshoot, 'final': abs(float(x[-1]) - target),
+            'overshoot': move.overshoot_m(), 'final': move.final_error_m(),
             'changes': move.sign_changes(), 'switch': switch, 'optimum': optimum}
 
 

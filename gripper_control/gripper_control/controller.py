@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gripper_common.reasons import coded
+from gripper_control.identification import ExcitationPlan, IdentificationRun
 from gripper_control.low_pass import low_pass
 from gripper_control.modes import (
     ControllerConfig,
@@ -232,6 +233,7 @@ class GripperController:
         self.model = model or PlantModel.from_description(description)
         self.supervisor = Supervisor(self.model, description.stroke.min_opening_m, self.config)
         self.observer = MotionObserver(self.model, observer_bandwidth_rad_per_s)
+        self._observer_bandwidth = observer_bandwidth_rad_per_s
         self.ramp = VoltageRamp(self.model.max_voltage_v, self.config.positioning.ramp_time_s)
         self.force_time_constant_s = force_filter_time_constant_s
         self.contact_time_constant_s = contact_filter_time_constant_s
@@ -256,6 +258,7 @@ class GripperController:
         self._last_measurement: Measurement | None = None
         self.voltage_v = 0.0
         self._step_dt = 0.0
+        self.identification: IdentificationRun | None = None   # the last one started
         self._state = self._snapshot(None)
 
     # Intents ----------------------------------------------------------------------------------
@@ -312,6 +315,59 @@ class GripperController:
                  else f'expected width {intent.expected_width_m:.4f} m')
         reflex = ', slip reflex on' if intent.slip_reflex else ''
         return Reply.accepted(f'grasping with {intent.force_n:.2f} N ({width}{reflex})')
+
+    def identify(self, plan: ExcitationPlan | None = None,
+                 margin_m: float = 2e-3) -> Reply:
+        """Start the identification's excitation (:mod:`gripper_control.identification`):
+        refused in FAULT, before the first sample, while a move or a grasp runs, with a force
+        on the fingers, or without the stroke the plan needs (with ``margin_m`` to spare) on
+        either side of the opening. Its record is :attr:`identification` once the mode has
+        left IDENTIFYING; :meth:`use_model` puts a fitted model to work."""
+        refused = self._refuse_in_fault()
+        if refused:
+            return refused
+        plan = plan or ExcitationPlan()
+        sup, last = self.supervisor, self._last_measurement
+        if last is None:
+            return Reply.refused(Refusal.NO_SENSOR_DATA, 'no sensor sample yet')
+        if sup.mode not in (Mode.IDLE, Mode.POSITIONING) or (
+                sup.mode == Mode.POSITIONING and not sup.positioner.at_target):
+            return Reply.refused(Refusal.BUSY, f'the controller is {sup.mode.name} '
+                                 f'({sup.detail}); stop it first')
+        force_n = self.reported_force_n()
+        limit_n = 0.5 * self.config.approach_contact_threshold_n
+        if not math.isfinite(force_n) or force_n > limit_n:
+            return Reply.refused(Refusal.IN_CONTACT, f'{force_n:.2f} N on the fingers (above '
+                                 f'{limit_n:.2f} N): identification needs them free; open '
+                                 'them away from the object first')
+        closing_m, opening_m = plan.travel_m(self.model)
+        stroke = self.description.stroke
+        low, high = last.opening_m - closing_m - margin_m, last.opening_m + opening_m + margin_m
+        if low < stroke.min_opening_m or high > stroke.max_opening_m:
+            return Reply.refused(Refusal.TOO_LITTLE_STROKE, (
+                f'the excitation moves the fingers {closing_m * 1e3:.1f} mm closed and '
+                f'{opening_m * 1e3:.1f} mm open of {last.opening_m:.4f} m (plus '
+                f'{margin_m * 1e3:.0f} mm): outside the stroke {stroke.min_opening_m:.4f}-'
+                f'{stroke.max_opening_m:.4f} m; move to mid-stroke first'))
+        self.identification = IdentificationRun(plan, last.stamp_s)
+        sup.accept_identification(self.identification)
+        return Reply.accepted(f'identifying: {len(plan.step_voltages_v)} voltage steps, '
+                              f'{plan.duration_s:.1f} s, up to {opening_m * 1e3:.1f} mm open')
+
+    def use_model(self, model: PlantModel) -> Reply:
+        """Control with ``model`` (identified c1, c2) from now on; only while IDLE, since
+        the laws are rebuilt (their state is that of the model they were built on)."""
+        if self.supervisor.mode != Mode.IDLE:
+            return Reply.refused(Refusal.BUSY, f'the controller is {self.supervisor.mode.name};'
+                                 ' a model is changed only while IDLE')
+        self.model = model
+        supervisor = Supervisor(model, self.description.stroke.min_opening_m, self.config)
+        supervisor.detail = self.supervisor.detail
+        supervisor.identification = self.supervisor.identification
+        self.supervisor = supervisor
+        self.observer = MotionObserver(model, self._observer_bandwidth)
+        return Reply.accepted(f'controlling with c1 {model.c1_m_per_v_s2:.4e} m/(V s^2), '
+                              f'c2 {model.c2_per_s:.3f} 1/s')
 
     def observe_slip(self, stamp_s: float, report) -> None:
         """The estimator's slip report for the sample stamped ``stamp_s``
@@ -387,6 +443,8 @@ class GripperController:
                     self.observer.reset(m.opening_m, m.opening_rate_m_per_s)
             self._filter_forces(m, self._step_dt)
             self._last_measurement = m
+            if sup.mode == Mode.IDENTIFYING:
+                self.identification.record(m.stamp_s, m.opening_m, applied)
         if self.observer.state is None:   # after a fault: restart from the latest sample
             self.observer.reset(m.opening_m, m.opening_rate_m_per_s)
         if self._filtered_forces is None:

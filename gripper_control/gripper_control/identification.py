@@ -91,44 +91,65 @@ class IdentifiedPlant:
                           reflected_mass_kg=nominal.reflected_mass_kg)
 
 
-def simulate_openings(times_s: np.ndarray, voltages_v: np.ndarray, c1: float, c2: float,
-                      friction_v: float, backlash_m: float, start_m: float,
-                      gap_start: float) -> np.ndarray:
+def simulate_openings(times_s, voltages_v, c1: float, c2: float, friction_v: float,
+                      backlash_m: float, start_m: float, gap_start: float) -> np.ndarray:
     """The model's finger openings at ``times_s`` under ``voltages_v`` held from each sample
     to the next (module docstring). ``gap_start`` in [-1, 1]: where in the gap the motor side
-    starts (-1: bearing on the closing side)."""
-    out = np.empty(len(times_s))
+    starts (-1: bearing on the closing side).
+
+    Event by event, in closed form: within a run of equal voltages the motor side moves as
+    eq. 3.22-3.23 with the friction of its direction, until friction stops it (then it rests,
+    or starts the other way if the voltage beats friction). Within each such piece the motor
+    moves one way, so the fingers are the play of it, max(f0, x_m - B/2) going up (min(f0,
+    x_m + B/2) going down), evaluated at all the piece's samples at once."""
+    times = np.asarray(times_s, dtype=float)
+    voltages = np.asarray(voltages_v, dtype=float)
+    out = np.empty(times.size)
     half_gap = 0.5 * backlash_m
-    fingers = start_m
-    motor = start_m + gap_start * half_gap
-    speed = 0.0
+    fingers, motor, speed = start_m, start_m + gap_start * half_gap, 0.0
     out[0] = fingers
-    for k in range(len(times_s) - 1):
-        h = times_s[k + 1] - times_s[k]
-        u = voltages_v[k]
-        if speed == 0.0:
-            if abs(u) <= friction_v:
-                out[k + 1] = fingers
-                continue
-            direction = 1.0 if u > 0.0 else -1.0
-        else:
-            direction = 1.0 if speed > 0.0 else -1.0
-        steady = c1 * (u - friction_v * direction) / c2
-        decay = math.exp(-c2 * h)
-        new_speed = steady + (speed - steady) * decay
-        if new_speed * direction < 0.0:       # friction stopped it within the step
-            rest_s = math.log((speed - steady) / (0.0 - steady)) / c2 if steady != 0.0 else h
-            rest_s = min(max(rest_s, 0.0), h)
-            motor += steady * rest_s + (speed - steady) * (1.0 - math.exp(-c2 * rest_s)) / c2
-            speed = 0.0
-        else:
-            motor += steady * h + (speed - steady) * (1.0 - decay) / c2
-            speed = new_speed
-        if motor - fingers > half_gap:
-            fingers = motor - half_gap
-        elif fingers - motor > half_gap:
-            fingers = motor + half_gap
-        out[k + 1] = fingers
+    edges = np.flatnonzero(np.diff(voltages[:-1]) != 0.0) + 1     # where the voltage changes
+    bounds = np.concatenate(([0], edges, [times.size - 1]))
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        u = float(voltages[a])
+        t0, t_end = float(times[a]), float(times[b])
+        samples = times[a + 1:b + 1]          # the samples this run of voltage reaches
+        done = 0                              # of them, already written
+        now = t0
+        while done < samples.size:
+            if speed == 0.0:
+                if abs(u) <= friction_v:      # stuck: everything to the run's end stays
+                    out[a + 1 + done:b + 1] = fingers
+                    break
+                direction = 1.0 if u > 0.0 else -1.0
+            else:
+                direction = 1.0 if speed > 0.0 else -1.0
+            steady = c1 * (u - friction_v * direction) / c2
+            piece_end = t_end
+            if steady * direction < 0.0:      # decelerating: friction and voltage stop it
+                stop_s = math.log((speed - steady) / -steady) / c2
+                piece_end = min(now + stop_s, t_end)
+            count = int(np.searchsorted(samples, piece_end, side='right')) - done
+            tau = samples[done:done + count] - now
+            moved = motor + steady * tau + (speed - steady) * (1.0 - np.exp(-c2 * tau)) / c2
+            if direction > 0.0:
+                follow = np.maximum(fingers, moved - half_gap)
+            else:
+                follow = np.minimum(fingers, moved + half_gap)
+            out[a + 1 + done:a + 1 + done + count] = follow
+            # the state at the piece's end
+            span = piece_end - now
+            decay = math.exp(-c2 * span)
+            motor += steady * span + (speed - steady) * (1.0 - decay) / c2
+            speed = 0.0 if piece_end < t_end else steady + (speed - steady) * decay
+            if direction > 0.0:
+                fingers = max(fingers, motor - half_gap)
+            else:
+                fingers = min(fingers, motor + half_gap)
+            done += count
+            now = piece_end
+            if piece_end >= t_end:
+                break
     return out
 
 
@@ -158,7 +179,11 @@ def fit_plant(times_s, voltages_v, openings_m, nominal: PlantModel,
     solution = least_squares(residual, start, bounds=(lower, upper), diff_step=1e-4)
     # The model's sticking and play make the cost rough on the scale of a finite difference,
     # which can stop the gradient search early: a derivative-free polish from its answer.
-    polish = minimize(lambda p: float(residual(p) @ residual(p)), solution.x,
+    def cost(p):
+        r = residual(p)
+        return float(r @ r)
+
+    polish = minimize(cost, solution.x,
                       method='Nelder-Mead', bounds=list(zip(lower, upper, strict=True)),
                       options={'xatol': 1e-6, 'fatol': 1e-2, 'maxfev': 1200})
     if polish.fun < 2.0 * solution.cost:
@@ -184,3 +209,42 @@ def fit_plant(times_s, voltages_v, openings_m, nominal: PlantModel,
         backlash_m=Estimate(float(values[3]), float(stddevs[3])),
         residual_rms_m=math.sqrt(sigma2) * resolution_m,
         samples=int(times.size))
+
+
+class IdentificationRun:
+    """One excitation on the running controller: the plan's voltage at each sample, and the
+    record (stamp, opening, voltage applied until the next sample) for :func:`fit_plant`.
+
+    The voltage a sample reports (SensorReadings.armature_voltage) is what was applied up to
+    that sample, so the voltage held from sample k to k + 1 is the one sample k + 1 reports."""
+
+    def __init__(self, plan: ExcitationPlan, start_s: float) -> None:
+        self.plan = plan
+        self.start_s = start_s
+        self._stamps: list[float] = []
+        self._openings: list[float] = []
+        self._applied: list[float] = []
+        self.done = False
+        self.aborted: str | None = None     # why it ended before the plan did
+
+    def abort(self, why: str) -> None:
+        if not self.done:
+            self.done, self.aborted = True, why
+
+    def voltage(self, time_s: float) -> float | None:
+        """The plan's voltage at sample time ``time_s``; None once it is over."""
+        return self.plan.voltage_at(time_s - self.start_s)
+
+    def record(self, stamp_s: float, opening_m: float, applied_v: float) -> None:
+        self._stamps.append(stamp_s)
+        self._openings.append(opening_m)
+        self._applied.append(applied_v)
+
+    @property
+    def samples(self) -> int:
+        return len(self._stamps)
+
+    def fit(self, nominal: PlantModel, resolution_m: float = 6.9e-5) -> IdentifiedPlant:
+        """Fit the record (raises ValueError for a record too short or broken)."""
+        return fit_plant(self._stamps[:-1], self._applied[1:], self._openings[:-1], nominal,
+                         resolution_m)

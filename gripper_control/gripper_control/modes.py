@@ -37,6 +37,7 @@ class Mode(IntEnum):
     HOLDING = 4
     STOPPED_ON_CONTACT = 5
     FAULT = 6
+    IDENTIFYING = 7
 
 
 # SetForce.srv level constants, and the names accepted in Python.
@@ -204,6 +205,9 @@ class Refusal(enum.StrEnum):
     NO_SENSOR_DATA = 'no_sensor_data'       # the node has not received a sample yet
     WRONG_JOINT = 'wrong_joint'             # a joint command naming another joint than ours
     BAD_COMMAND_SIZE = 'bad_command_size'   # a joint command's arrays of the wrong lengths
+    BUSY = 'busy'                           # identify while a move or a grasp runs
+    IN_CONTACT = 'in_contact'               # identify with a force on the fingers
+    TOO_LITTLE_STROKE = 'too_little_stroke'  # identify without the stroke the plan needs
 
 
 class Fault(enum.StrEnum):

@@ -17,6 +17,9 @@ ROS-free. Modes (gripper_msgs/GripperState numbers, :class:`gripper_control.mode
 - FORCE_CONTROL -> HOLDING: the force loop, then 0 V in the dead band (self-locking screw).
   A held grasp with its slip reflex armed goes back to FORCE_CONTROL at a higher target
   while slip is reported (:mod:`gripper_control.slip_reflex`).
+- IDENTIFYING: the identification's excitation (:mod:`gripper_control.identification`):
+  the plan's voltage steps with the fingers free; a force on them ends it (IDLE), as does
+  the end of the plan.
 - FAULT: set by the controller on a faulted or stale measurement; 0 V; intents refused. The
   first fault stays the detail (the root cause) until FAULT is left; later ones are kept
   beside it (``latest_fault``).
@@ -30,6 +33,7 @@ import collections
 from dataclasses import dataclass, replace
 
 from gripper_control.force_control import ApproachController, ForceRegulator
+from gripper_control.identification import IdentificationRun
 from gripper_control.modes import ControllerConfig, ForceIntent, Mode, OpeningIntent
 from gripper_control.slip_reflex import SlipReflex, Step
 from gripper_control.time_optimal import PlantModel, TimeOptimalPositioner, minimum_time_s
@@ -94,7 +98,7 @@ class GoalStatus:
 
 
 _RESTING = frozenset({Mode.IDLE, Mode.STOPPED_ON_CONTACT})
-_MOVING = frozenset({Mode.POSITIONING, Mode.APPROACHING})
+_MOVING = frozenset({Mode.POSITIONING, Mode.APPROACHING, Mode.IDENTIFYING})
 _PRESSING = frozenset({Mode.FORCE_CONTROL, Mode.HOLDING})
 _NOT_FAULT = _RESTING | _MOVING | _PRESSING
 
@@ -117,7 +121,10 @@ TRANSITION_TABLE: tuple[tuple[frozenset[Mode], Mode, str], ...] = (
     (_PRESSING, Mode.HOLDING, 'the force is inside the hold band (_force)'),
     (frozenset({Mode.POSITIONING}), Mode.STOPPED_ON_CONTACT, 'an unexpected contact, or a '
                                                              'stall (_stop_on_contact)'),
-    (_NOT_FAULT, Mode.IDLE, 'stop, a timeout, no contact found, a re-grasp still loaded (stop)'),
+    (frozenset({Mode.IDLE, Mode.POSITIONING}), Mode.IDENTIFYING,
+     'identify with the fingers free and at rest (accept_identification)'),
+    (_NOT_FAULT, Mode.IDLE, 'stop, a timeout, no contact found, a re-grasp still loaded, the '
+                            "identification's end (stop)"),
     (frozenset({Mode.FAULT}), Mode.IDLE, 'fresh, healthy data for fault_recovery_s (stop)'),
     (frozenset(Mode), Mode.FAULT, 'a faulted, invalid or stale measurement (fault)'),
 )
@@ -203,6 +210,7 @@ class Supervisor:
         self._goal_approach_from_m: float | None = None   # a closing goal slows from here
         self._last: Estimate | None = None
         self._dt_s = 0.0
+        self.identification: IdentificationRun | None = None
 
     @property
     def mode(self) -> Mode:
@@ -223,6 +231,8 @@ class Supervisor:
 
     def accept_opening(self, intent: OpeningIntent, goal: bool = False) -> None:
         now = self._now()
+        if self.identification is not None:
+            self.identification.abort(f'a move to {intent.opening_m:.4f} m')
         self.intent = intent
         self.reflex.arm(False)
         self._reflex_raising = False
@@ -253,6 +263,8 @@ class Supervisor:
 
     def accept_force(self, intent: ForceIntent) -> None:
         now = self._now()
+        if self.identification is not None:
+            self.identification.abort(f'a grasp at {intent.force_n:.2f} N')
         self.intent = intent
         self.reflex.arm(intent.slip_reflex)
         self._reflex_raising = False
@@ -291,6 +303,14 @@ class Supervisor:
         if not self._travelling:
             self.approach.start(self._last.opening_m if self._last else 0.0)
         self._enter(Mode.APPROACHING, self._approach_detail())
+
+    def accept_identification(self, run: IdentificationRun) -> None:
+        """Run the identification's excitation (already judged safe by the controller)."""
+        self._halt('identification')
+        self.reflex.arm(False)
+        self.identification = run
+        self._enter(Mode.IDENTIFYING, f'identifying: {len(run.plan.step_voltages_v)} voltage '
+                                      f'steps of {run.plan.step_s:g} s')
 
     def stop(self, reason: str = 'stopped by request: holding with 0 V') -> None:
         """IDLE with 0 V; an open goal ends (stalled if the supervisor found a stall)."""
@@ -333,9 +353,29 @@ class Supervisor:
             return 0.0
         if mode == Mode.POSITIONING:
             return self._positioning(estimate)
+        if mode == Mode.IDENTIFYING:
+            return self._identifying(estimate)
         if mode == Mode.APPROACHING:
             return self._approaching(estimate, dt_s)
         return self._force(estimate, dt_s)
+
+    def _identifying(self, e: Estimate) -> float:
+        run = self.identification
+        if e.contact_force_n > self.config.contact_force_threshold_n:
+            why = (f'identification stopped: {e.contact_force_n:.1f} N on the fingers at '
+                   f'{e.opening_m:.4f} m (they must be free)')
+            run.abort(why)
+            self.stop(why)
+            return 0.0
+        voltage = run.voltage(e.sample_time_s)
+        if voltage is None:
+            run.done = True
+            self.stop(f'identification: excitation done, {run.samples} samples recorded')
+            return 0.0
+        step = int((e.sample_time_s - run.start_s) // run.plan.step_s) + 1
+        self.detail = (f'identifying: step {step} of {len(run.plan.step_voltages_v)}, '
+                       f'{voltage:+.0f} V')
+        return voltage
 
     def _positioning(self, e: Estimate) -> float:
         target = self.target_opening_m
@@ -486,6 +526,8 @@ class Supervisor:
     def _halt(self, reason: str) -> None:
         """End what runs - intent, targets, deadline - before IDLE or FAULT; an open goal ends
         with ``reason``."""
+        if self.identification is not None:
+            self.identification.abort(reason)
         self.intent = None
         self._reflex_raising = False
         self.positioner.clear()

@@ -7,6 +7,7 @@ uint8 FORCE_CONTROL = 3
 uint8 HOLDING = 4
 uint8 STOPPED_ON_CONTACT = 5
 uint8 FAULT = 6
+uint8 IDENTIFYING = 7               # running the identification's excitation (fingers free)
 
 std_msgs/Header header
 

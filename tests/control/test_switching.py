@@ -11,46 +11,18 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
-from scipy.optimize import brentq
 
 from gripper_control.controller import GripperController
 from gripper_sim.scenario import load_scenario
 from gripper_sim.simulator import Simulator
 from support.closed_loop import closing_move
+from support.minimum_time import rest_to_rest
 
 MOVES_M = (0.005, 0.01, 0.02, 0.05, 0.07)
 SETTLE_BAND_M = 0.1e-3
 OVERSHOOT_M = 0.1e-3
 SWITCH_TOLERANCE_M = 0.05e-3
-
-
-def rest_to_rest(c1: float, c2: float, u_max: float, distance_m: float) -> tuple[float, float]:
-    """(T*, switching distance) of the minimum-time rest-to-rest move over ``distance_m``.
-
-    Under +U from rest: v = V (1 - exp(-c2 t)), V = c1 U / c2. Under -U from v1: v reaches 0
-    after t2 = ln(1 + v1 / V) / c2, covering v1 / c2 - V t2 (integrate v = -V + (v1 + V)
-    exp(-c2 t)). t1 is where the two distances add up to the move.
-    """
-    speed = c1 * u_max / c2
-
-    def accelerated(t1):
-        v1 = speed * (1.0 - math.exp(-c2 * t1))
-        return v1, speed * t1 - v1 / c2
-
-    def braking(v1):
-        t2 = math.log(1.0 + v1 / speed) / c2
-        return t2, v1 / c2 - speed * t2
-
-    def gap(t1):
-        v1, x1 = accelerated(t1)
-        return x1 + braking(v1)[1] - distance_m
-
-    t1 = brentq(gap, 0.0, 10.0 + distance_m / speed, xtol=1e-12)
-    v1, _ = accelerated(t1)
-    t2, x2 = braking(v1)
-    return t1 + t2, x2
 
 
 def run_move(description, distance_m: float, *, ideal: bool, seed: int = 0,
@@ -61,19 +33,15 @@ def run_move(description, distance_m: float, *, ideal: bool, seed: int = 0,
     move = closing_move(sim, GripperController(description), distance_m, 1.3 * t_star + 1.0,
                         delay_samples=delay_samples, loss_probability=loss_probability,
                         loss_seed=seed)
-    t, x, target = move.trace['time_s'], move.trace['opening_m'], move.target_m
-    outside = np.flatnonzero(np.abs(x - target) > SETTLE_BAND_M)
-    settle_s = math.inf if outside.size and outside[-1] + 1 >= t.size else (
-        float(t[outside[-1] + 1]) if outside.size else 0.0)
     # the first sample the motor brakes: its distance to the target, and the speed the
     # fingers then had (the minimum-time curve is judged from it)
     switch, speed = move.first_braking()
     return {
-        't_star': t_star, 'settle': settle_s, 'switch_optimal_m': switch_m,
+        't_star': t_star, 'settle': move.settle_s(SETTLE_BAND_M), 'switch_optimal_m': switch_m,
         'sign_changes': move.sign_changes(), 'switch_m': switch,
         'switch_speed_m_per_s': speed,
-        'overshoot': max(0.0, float(np.max(target - x))),
-        'final_error': abs(float(x[-1]) - target),
+        'overshoot': move.overshoot_m(),
+        'final_error': move.final_error_m(),
         'state': move.state,
     }
 

@@ -169,6 +169,22 @@ class ClosingMove:
     trace: dict[str, np.ndarray]
     state: object
 
+    def settle_s(self, band_m: float) -> float:
+        """The first time after which the opening stays within ``band_m`` of the target
+        (inf if it is outside at the end, 0 if it never leaves)."""
+        t, x = self.trace['time_s'], self.trace['opening_m']
+        outside = np.flatnonzero(np.abs(x - self.target_m) > band_m)
+        if not outside.size:
+            return 0.0
+        return math.inf if outside[-1] + 1 >= t.size else float(t[outside[-1] + 1])
+
+    def overshoot_m(self) -> float:
+        """How far the closing move went past (below) its target."""
+        return max(0.0, float(np.max(self.target_m - self.trace['opening_m'])))
+
+    def final_error_m(self) -> float:
+        return abs(float(self.trace['opening_m'][-1]) - self.target_m)
+
     def sign_changes(self) -> int:
         """Sign changes of the voltage the motor got (|V| < ZERO_VOLTAGE_V is no sign)."""
         voltage = self.trace['voltage_v']
