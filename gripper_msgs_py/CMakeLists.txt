@@ -17,6 +17,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ContactEstimate.msg"
   "msg/GripperState.msg"
   "msg/SimGroundTruth.msg"
+  "msg/IdentifiedPlant.msg"
   "srv/SetOpening.srv"
   "srv/SetForce.srv"
   "action/GripperCommand.action"

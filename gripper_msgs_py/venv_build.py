@@ -174,7 +174,9 @@ def compile_all(package: Package, prefix: pathlib.Path, out: pathlib.Path, gen: 
     include_flags = [f'-I{out / d}' for d in ('c', 'typesupport_c', 'introspection_c',
                                                'fastrtps_c')]
     include_flags += [f'-I{p}' for p in sorted(inc.iterdir()) if p.is_dir()] + [f'-I{inc}']
-    common = ['-shared', '-fPIC', '-O2', '-w', *include_flags, f'-L{prefix / "lib"}', f'-L{lib}',
+    # The stage first: a venv that has an older build of this package installed must not
+    # lend its libraries (without a newly added message) to the new one.
+    common = ['-shared', '-fPIC', '-O2', '-w', *include_flags, f'-L{lib}', f'-L{prefix / "lib"}',
               '-Wl,-rpath,$ORIGIN']
     strict = ['-Wl,--no-undefined']  # the C libraries must resolve fully; Python ones resolve
     # their Python symbols against the interpreter at import time.

@@ -57,6 +57,12 @@ def build_parser() -> argparse.ArgumentParser:
                        help='grip harder while the estimator reports slip (default: as the '
                             "controller's slip_reflex.enabled)")
     commands.add_parser('stop', help='stop moving and hold')
+    identify = commands.add_parser(
+        'identify', help="identify this unit's c1, c2, friction and backlash from a short "
+        'excitation (fingers free, about 6 mm of travel from where they are)')
+    identify.add_argument('--out', help='params file to write with the identified c1, c2')
+    identify.add_argument('--wait', type=finite_float, default=60.0,
+                          help='longest wait for the result, s (default 60)')
     commands.add_parser('tare', help='zero the strain gauges when the evidence says the '
                         'fingers are free (refused in contact or with no evidence)')
     commands.add_parser('tare-free', help='zero the strain gauges on your word that nothing '
@@ -136,6 +142,9 @@ def run_command(client, args) -> int:
                                        SLIP_REFLEX[args.slip_reflex]))
     if args.command == 'stop':
         return report(client.trigger('stop'))
+    if args.command == 'identify':
+        from gripper_bringup.identify_command import run_identify
+        return run_identify(client, args.out, args.wait)
     if args.command in ('tare', 'tare-free'):
         return report(client.trigger(args.command.replace('-', '_')))
     if args.command == 'echo':

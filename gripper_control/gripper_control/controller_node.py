@@ -6,7 +6,10 @@ the loop steps the core with the latest sensor sample - on every sample by defau
 latency: at 8.9 mm/s each millisecond of delay is 9 um of travel), or on a timer at
 ``control_rate_hz`` - and publishes ``cmd/armature_voltage``, ``state`` and ``joint_states``.
 
-- services ``set_opening`` (SetOpening), ``set_force`` (SetForce), ``stop`` (Trigger);
+- services ``set_opening`` (SetOpening), ``set_force`` (SetForce), ``stop`` (Trigger),
+  ``identify`` (Trigger) with its result on ``identified_plant``
+  (:mod:`gripper_control.identification_endpoint`); the parameters ``plant.c1_m_per_v_s2``,
+  ``plant.c2_per_s`` take a unit's identified constants from a params file;
 - actions ``gripper_command`` (gripper_msgs GripperCommand), ``gripper_cmd``
   (control_msgs/action/GripperCommand, what MoveIt's gripper controller sends) and
   ``parallel_gripper_cmd`` (control_msgs/action/ParallelGripperCommand, a JointState for the
@@ -27,6 +30,7 @@ latency: at 8.9 mm/s each millisecond of delay is 9 um of travel), or on a timer
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 import sys
@@ -58,6 +62,7 @@ from gripper_control.controller import (
     Measurement,
     measurement_from_strain,
 )
+from gripper_control.identification_endpoint import IdentificationEndpoint
 from gripper_control.mode_log import LogLevel, ModeChangeLog
 from gripper_control.modes import (
     JointCommand,
@@ -70,6 +75,7 @@ from gripper_control.modes import (
     validate_opening_intent,
 )
 from gripper_control.slip_reflex import SlipObservation
+from gripper_control.time_optimal import PlantModel
 from gripper_description.description import ParameterSpec
 from gripper_estimation.beam import BeamSections
 from gripper_msgs.action import GripperCommand
@@ -98,6 +104,14 @@ NODE_PARAMETERS = [
     ParameterSpec('joint_name', OPENING_JOINT_NAME, 'name of the opening joint in joint_states '
                   '(the URDF\'s <prefix>gripper_opening: set it to the prefixed name)'),
     ParameterSpec('frame_id', GRIPPER_FRAME, 'frame of joint_states'),
+    ParameterSpec('plant.c1_m_per_v_s2', 0.0, 'c1 of eq. 2.16 identified on this unit (gripper '
+                  'identify --out writes it); 0 = the description\'s', 0.0, 1.0,
+                  read_only=True),
+    ParameterSpec('plant.c2_per_s', 0.0, 'c2 of eq. 2.16 identified on this unit (effective: '
+                  'back EMF and viscous friction); 0 = the description\'s', 0.0, 1000.0,
+                  read_only=True),
+    ParameterSpec('identification_apply', True, 'control with the result of an identification '
+                  '(service identify) as soon as it is fitted', read_only=True),
 ]
 # After the process was held up, how long the loop waits for the samples that arrived meanwhile
 # before it judges the data stale (ControllerNode._held_up): the driver's command timeout, so a
@@ -131,7 +145,8 @@ class ControllerNode(Node):
         except ValueError as error:
             raise ParameterError(str(error)) from error
         self.sections = BeamSections.from_params(self.description.beam)
-        self.core = GripperController(self.description, config)
+        self.nominal_model = PlantModel.from_description(self.description)
+        self.core = GripperController(self.description, config, model=self._unit_model())
         self._latest: Measurement | None = None
         self._last_step_s: float | None = None
         self._last_state_s = 0.0
@@ -166,6 +181,7 @@ class ControllerNode(Node):
         self.create_service(SetOpening, 'set_opening', self._on_set_opening)
         self.create_service(SetForce, 'set_force', self._on_set_force)
         self.create_service(Trigger, 'stop', self._on_stop)
+        self.identification = IdentificationEndpoint(self, self.parameters['identification_apply'])
         kinds = self._goal_kinds()
         self._actions = [self._serve(kind) for kind in kinds]
         if self._on_sample_step:
@@ -175,6 +191,16 @@ class ControllerNode(Node):
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info('ready: set_opening, set_force, stop, ' + ', '.join(
             kind.name for kind in kinds))
+
+    def _unit_model(self) -> PlantModel:
+        """The description's model, with this unit's identified c1 and c2 where given."""
+        nominal = self.nominal_model
+        c1, c2 = self.parameters['plant.c1_m_per_v_s2'], self.parameters['plant.c2_per_s']
+        return dataclasses.replace(nominal, c1_m_per_v_s2=c1 or nominal.c1_m_per_v_s2,
+                                   c2_per_s=c2 or nominal.c2_per_s)
+
+    def latest_sample_missing(self) -> bool:
+        return self._latest is None
 
     # inputs ----------------------------------------------------------------------------
     def _on_sensors(self, message: SensorReadings) -> None:

@@ -29,6 +29,7 @@ from gripper_sim.gauges import GaugeUnit
 from gripper_sim.scenario import load_scenario
 from gripper_sim.sensors import SensorConfig
 from gripper_sim.simulator import Simulator
+from gripper_sim.units import PlantUnit
 
 
 class PseudoTerminal:
@@ -205,6 +206,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument('--unit', type=int, default=-1,
                         help='simulated unit: its gauges\' imperfections are drawn from this '
                              'number (default -1: the exact gauge model of SPEC §6)')
+    parser.add_argument('--plant-unit', type=int, default=-1,
+                        help='simulated unit: its motor (c1, c2 within +/-20 %%), friction and '
+                             'backlash are drawn from this number (gripper_sim.units; default '
+                             '-1: the description and the default friction)')
     parser.add_argument('--initial-opening', type=float, help='opening at start, m')
     parser.add_argument('--watchdog-s', type=float, default=0.25,
                         help='zero the voltage if no command arrives for this long, as the '
@@ -218,8 +223,14 @@ def main(argv: list[str] | None = None) -> None:
         scenario = load_scenario(args.scenario)
     except ValueError as error:
         parser.error(str(error))
-    description = GripperDescription.default()
+    description, plant = GripperDescription.default(), None
+    if args.plant_unit >= 0:
+        if args.ideal:
+            parser.error('give either --ideal or --plant-unit, not both')
+        unit = PlantUnit.draw(description, args.plant_unit)
+        description, plant = unit.description, unit.plant
     simulator = Simulator(description, scenario, seed=args.seed, ideal=args.ideal,
+                          plant_config=plant,
                           gauges=GaugeUnit.numbered(description.beam, args.unit),
                           sensor_config=SensorConfig.report_era() if args.unit >= 0 else None)
     if args.initial_opening is not None:

@@ -116,3 +116,76 @@ def test_the_plan_says_how_far_it_moves(description):
     assert plan.voltage_at(0.0) == plan.step_voltages_v[0]
     assert plan.voltage_at(plan.duration_s + 1e-9) is None
     assert max(abs(v) for v in plan.step_voltages_v) <= 24.0
+
+
+# On the controller ------------------------------------------------------------------------
+
+def free_loop(description, opening_m: float = 0.04, seed: int = 0, scenario: str = 'none'):
+    from gripper_control.controller import GripperController
+    from support.closed_loop import ClosedLoop
+    unit = PlantUnit.draw(description, seed)
+    sim = Simulator(unit.description, dataclasses.replace(load_scenario(scenario),
+                                                          initial_opening_m=opening_m),
+                    seed=seed, plant_config=unit.plant)
+    loop = ClosedLoop(sim, GripperController(description), record=False)
+    loop.run(0.5)
+    return unit, loop
+
+
+def test_the_controller_identifies_and_then_uses_the_result(description):
+    from gripper_control.modes import Mode
+    unit, loop = free_loop(description)
+    controller = loop.controller
+    reply = controller.identify()
+    assert reply.success, reply.message
+    assert loop.step().state.mode == Mode.IDENTIFYING
+    voltages = []
+    loop.run(30.0, until=lambda r: voltages.append(r.voltage_v) or
+             r.state.mode != Mode.IDENTIFYING)
+    state = loop.last.state
+    assert state.mode == Mode.IDLE and 'excitation done' in state.detail
+    assert max(abs(v) for v in voltages) <= 24.0 and min(voltages) < -20.0
+    run = controller.identification
+    assert run.done and run.aborted is None and run.samples > 3000
+    fit = run.fit(controller.model)
+    assert fit.c1_m_per_v_s2.value == pytest.approx(unit.truth().c1_m_per_v_s2, rel=0.03)
+    model = fit.model(controller.model)
+    assert controller.use_model(model).success
+    assert controller.model is model and controller.supervisor.model is model
+    assert controller.set_opening(0.05).success, 'it moves on the new model'
+
+
+@pytest.mark.parametrize('case', ['holding', 'in_contact', 'stroke_low', 'stroke_high',
+                                  'busy'])
+def test_identify_is_refused_with_the_reason_and_changes_nothing(description, case):
+    from gripper_control.modes import Mode, Refusal, refusal_code
+    opening = {'stroke_low': 0.0045, 'stroke_high': 0.07}.get(case, 0.036)
+    scenario = 'centred' if case in ('holding', 'in_contact') else 'none'
+    unit, loop = free_loop(description, 0.0299 if case == 'in_contact' else opening,
+                           scenario=scenario)
+    controller = loop.controller
+    expected = {'holding': Refusal.BUSY, 'in_contact': Refusal.IN_CONTACT,
+                'stroke_low': Refusal.TOO_LITTLE_STROKE,
+                'stroke_high': Refusal.TOO_LITTLE_STROKE, 'busy': Refusal.BUSY}[case]
+    if case == 'holding':
+        assert controller.set_force(5.0, expected_width_m=0.03).success
+        loop.run_until_mode((Mode.HOLDING,), 40.0)
+    elif case == 'busy':
+        assert controller.set_opening(0.01).success
+        loop.run(0.2)
+    before = loop.last.state.mode
+    reply = controller.identify()
+    assert not reply.success and refusal_code(reply.message) == expected, reply.message
+    assert loop.step().state.mode == before and controller.identification is None
+
+
+def test_a_command_during_the_excitation_ends_it(description):
+    from gripper_control.modes import Mode
+    _, loop = free_loop(description)
+    controller = loop.controller
+    assert controller.identify().success
+    loop.run(1.0)
+    assert controller.set_opening(0.03).success
+    assert loop.step().state.mode == Mode.POSITIONING
+    run = controller.identification
+    assert run.done and 'move to 0.0300 m' in run.aborted

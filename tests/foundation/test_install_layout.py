@@ -14,6 +14,7 @@ PACKAGES = {'gripper_driver': ['driver'], 'gripper_control': ['controller'],
             'gripper_bringup': ['gripper', 'composed']}
 INTERFACES = ['msg/SensorReadings', 'msg/ArmatureCommand', 'msg/FingerContact',
               'msg/ContactEstimate', 'msg/GripperState', 'msg/SimGroundTruth',
+              'msg/IdentifiedPlant',
               'srv/SetOpening', 'srv/SetForce', 'action/GripperCommand']
 
 

@@ -11,12 +11,11 @@ from rclpy.qos import QoSProfile
 from gripper_msgs import msg
 from gripper_msgs.action import GripperCommand
 from gripper_msgs.srv import SetForce, SetOpening
+from support.echo_peer import MESSAGE_TYPES
 from support.message_fill import fill
 from support.processes import ManagedProcess, wait_until
 
 PEER = str(pathlib.Path(__file__).resolve().parents[1] / 'support' / 'echo_peer.py')
-MESSAGE_TYPES = ['SensorReadings', 'ArmatureCommand', 'FingerContact', 'ContactEstimate',
-                 'GripperState', 'SimGroundTruth']
 
 pytestmark = pytest.mark.system
 

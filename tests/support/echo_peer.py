@@ -20,7 +20,7 @@ from gripper_msgs.action import GripperCommand
 from gripper_msgs.srv import SetForce, SetOpening
 
 MESSAGE_TYPES = ['SensorReadings', 'ArmatureCommand', 'FingerContact', 'ContactEstimate',
-                 'GripperState', 'SimGroundTruth']
+                 'GripperState', 'SimGroundTruth', 'IdentifiedPlant']
 
 
 class EchoPeer(Node):

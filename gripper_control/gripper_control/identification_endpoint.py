@@ -1,0 +1,114 @@
+"""The controller node's identification: service ``identify``, topic ``identified_plant``.
+
+``identify`` (std_srvs/Trigger) starts the excitation through the core
+(:meth:`GripperController.identify`) and answers at once, accepted or refused with the reason
+(``"<code>: <text>"``). Progress shows on ``state`` (mode IDENTIFYING). When the excitation
+ends, the fit (gripper_control.identification, about 0.3 s) runs in a worker thread, so that
+the control loop keeps its rate. Its result goes out on ``identified_plant``
+(gripper_msgs/IdentifiedPlant, reliable, transient local, so the last one waits for late
+subscribers). If ``identification_apply`` is set (the default), it is also put to work
+(:meth:`GripperController.use_model`) while the controller is still IDLE. A stopped
+excitation, or a record the fit refuses, is published with success false and the reason.
+
+The result is applied in the node's executor (a timer polls the worker): the core is only
+touched there.
+"""
+from __future__ import annotations
+
+import concurrent.futures
+import math
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_srvs.srv import Trigger
+
+from gripper_control.modes import Mode
+from gripper_msgs.msg import IdentifiedPlant
+
+RESULT_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+POLL_PERIOD_S = 0.1
+
+
+class IdentificationEndpoint:
+    """Owns the service, the topic and the worker; ``node.core`` is the controller core."""
+
+    def __init__(self, node, apply: bool) -> None:
+        self.node = node
+        self.apply = apply
+        self.publisher = node.create_publisher(IdentifiedPlant, 'identified_plant', RESULT_QOS)
+        node.create_service(Trigger, 'identify', self._on_identify)
+        self._worker = concurrent.futures.ThreadPoolExecutor(max_workers=1)
+        self._fitting: concurrent.futures.Future | None = None
+        self._run = None                 # the run whose result is still to be published
+        node.create_timer(POLL_PERIOD_S, self._poll)
+
+    def _on_identify(self, request, response):
+        if self.node.latest_sample_missing():
+            response.success, response.message = False, \
+                'no_sensor_data: no sensor data yet (is the driver running?)'
+            return response
+        reply = self.node.core.identify()
+        response.success, response.message = reply.success, reply.message
+        if reply.success:
+            self._run = self.node.core.identification
+            self.node.get_logger().info(reply.message)
+        else:
+            self.node.get_logger().warn(reply.message)
+        return response
+
+    def _poll(self) -> None:
+        run = self._run
+        if run is None or not run.done:
+            return
+        core = self.node.core
+        if run.aborted is not None:
+            self._run = None
+            self._publish(self._message(False, f'excitation stopped: {run.aborted}', run))
+            return
+        if self._fitting is None:
+            self._fitting = self._worker.submit(run.fit, core.model)
+            return
+        if not self._fitting.done():
+            return
+        future, self._fitting, self._run = self._fitting, None, None
+        try:
+            fit = future.result()
+        except ValueError as error:
+            self._publish(self._message(False, f'fit refused: {error}', run))
+            return
+        message = self._message(True, 'identified', run)
+        for field, estimate in (('c1', fit.c1_m_per_v_s2), ('c2', fit.c2_per_s),
+                                ('friction_voltage', fit.friction_voltage_v),
+                                ('backlash', fit.backlash_m)):
+            setattr(message, field, estimate.value)
+            setattr(message, f'{field}_stddev', estimate.stddev)
+        message.residual_rms = fit.residual_rms_m
+        if self.apply and core.supervisor.mode == Mode.IDLE:
+            reply = core.use_model(fit.model(core.model))
+            message.applied = reply.success
+            message.message = f'identified; {reply.message}'
+        elif self.apply:
+            message.message = (f'identified; not applied: the controller is '
+                               f'{core.supervisor.mode.name} (identify again from IDLE)')
+        self._publish(message)
+
+    def _message(self, success: bool, text: str, run) -> IdentifiedPlant:
+        nominal = self.node.nominal_model
+        nan = math.nan
+        message = IdentifiedPlant(success=success, message=text, samples=run.samples,
+                                  c1=nan, c1_stddev=nan, c2=nan, c2_stddev=nan,
+                                  friction_voltage=nan, friction_voltage_stddev=nan,
+                                  backlash=nan, backlash_stddev=nan, residual_rms=nan,
+                                  nominal_c1=nominal.c1_m_per_v_s2,
+                                  nominal_c2=nominal.c2_per_s, applied=False)
+        message.header.stamp = self.node.get_clock().now().to_msg()
+        return message
+
+    def _publish(self, message: IdentifiedPlant) -> None:
+        log = self.node.get_logger().info if message.success else self.node.get_logger().warn
+        log(f'identified_plant: {message.message}')
+        self.publisher.publish(message)
+
+    def close(self) -> None:
+        self._worker.shutdown(wait=False, cancel_futures=True)
