@@ -33,6 +33,7 @@ from gripper_control.modes import (
     validate_force_intent,
     validate_opening_intent,
 )
+from gripper_control.plant_check import PlantCheck
 from gripper_control.supervisor import Estimate, GoalStatus, Supervisor
 from gripper_control.time_optimal import PlantModel, VoltageRamp
 from gripper_description.description import GripperDescription
@@ -234,6 +235,7 @@ class GripperController:
         self.supervisor = Supervisor(self.model, description.stroke.min_opening_m, self.config)
         self.observer = MotionObserver(self.model, observer_bandwidth_rad_per_s)
         self._observer_bandwidth = observer_bandwidth_rad_per_s
+        self.plant_check = PlantCheck(self.model)   # has the plant drifted from the model?
         self.ramp = VoltageRamp(self.model.max_voltage_v, self.config.positioning.ramp_time_s)
         self.force_time_constant_s = force_filter_time_constant_s
         self.contact_time_constant_s = contact_filter_time_constant_s
@@ -366,6 +368,7 @@ class GripperController:
         supervisor.identification = self.supervisor.identification
         self.supervisor = supervisor
         self.observer = MotionObserver(model, self._observer_bandwidth)
+        self.plant_check = PlantCheck(model)
         return Reply.accepted(f'controlling with c1 {model.c1_m_per_v_s2:.4e} m/(V s^2), '
                               f'c2 {model.c2_per_s:.3f} 1/s')
 
@@ -445,6 +448,8 @@ class GripperController:
             self._last_measurement = m
             if sup.mode == Mode.IDENTIFYING:
                 self.identification.record(m.stamp_s, m.opening_m, applied)
+            self.plant_check.update(m.stamp_s, applied, m.opening_rate_m_per_s,
+                                    sup.mode == Mode.POSITIONING)
         if self.observer.state is None:   # after a fault: restart from the latest sample
             self.observer.reset(m.opening_m, m.opening_rate_m_per_s)
         if self._filtered_forces is None:

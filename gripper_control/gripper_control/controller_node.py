@@ -510,7 +510,11 @@ class ControllerNode(Node):
                 'no contact estimate (estimator not running?): control continues on eq. 4.45'
         else:
             status.level, status.message = DiagnosticStatus.OK, Mode(state.mode).name
+        plant = self.core.plant_check.verdict()
+        if plant.drifted and status.level == DiagnosticStatus.OK:
+            status.level, status.message = DiagnosticStatus.WARN, plant.text
         values = {'mode': Mode(state.mode).name, 'detail': state.detail,
+                  'plant_model': plant.text,
                   'control_rate_hz_achieved': round(achieved_rate_hz, 1),
                   'sample_to_command_ms': self._sample_to_command.summary(),
                   'voltage_v': round(state.voltage_v, 3),

@@ -18,7 +18,7 @@ from gripper_driver.calibration import Calibration
 from gripper_sim.plant import PlantConfig
 from gripper_sim.scenario import load_scenario
 from gripper_sim.simulator import Simulator
-from gripper_sim.units import PlantUnit, UnitSpread
+from gripper_sim.units import PlantUnit, UnitSpread, scaled
 
 PERIOD_S = 0.002
 
@@ -189,3 +189,31 @@ def test_a_command_during_the_excitation_ends_it(description):
     assert loop.step().state.mode == Mode.POSITIONING
     run = controller.identification
     assert run.done and 'move to 0.0300 m' in run.aborted
+
+
+# The drift check on ordinary moves ----------------------------------------------------------
+
+def moves_on(description, unit: PlantUnit, model: PlantModel):
+    """Two long moves of the unit (open end -> 2 cm -> 6 cm) under a controller on ``model``;
+    the controller's plant check after them."""
+    from gripper_control.controller import GripperController
+    from support.closed_loop import ClosedLoop
+    sim = Simulator(unit.description, load_scenario('none'), seed=0, plant_config=unit.plant)
+    loop = ClosedLoop(sim, GripperController(description, model=model), record=False)
+    loop.run(0.2)
+    for target in (0.02, 0.06):
+        assert loop.controller.set_opening(target).success
+        loop.run(12.0)
+    return loop.controller.plant_check.verdict()
+
+
+def test_the_drift_check_is_quiet_on_a_matching_model_and_warns_on_a_drifted_one(description):
+    nominal = PlantModel.from_description(description)
+    matching = PlantUnit.draw(description, 2, UnitSpread(c1_fraction=0.0, c2_fraction=0.0))
+    verdict = moves_on(description, matching, nominal)
+    assert verdict.stretches == 2 and not verdict.drifted, verdict.text
+    assert 0.9 < verdict.speed_ratio <= 1.0, 'friction takes a few per cent, no more'
+    drifted = dataclasses.replace(matching, description=scaled(description, 1.0, 1.25))
+    verdict = moves_on(description, drifted, nominal)
+    assert verdict.drifted and verdict.speed_ratio < 0.85, verdict.text
+    assert 'gripper identify' in verdict.text
