@@ -44,6 +44,10 @@ def build_parser() -> argparse.ArgumentParser:
     up.add_argument('--params', help='ROS params YAML for all nodes')
     up.add_argument('--scenario', default='centred', help='simulated object (default centred)')
     up.add_argument('--rate-hz', type=finite_float, help='sensor rate (default 500)')
+    up.add_argument('--plant-unit', type=int, default=-1,
+                    help='virtual backend: a simulated unit whose motor, friction and backlash '
+                         'differ from the description, drawn from this number (try gripper '
+                         'identify on it)')
     up.add_argument('--composed', action='store_true',
                     help='driver, estimator and controller as nodes of one process (fewer '
                          'cores; a crash of one ends all three)')
@@ -95,7 +99,8 @@ def main(argv: list[str] | None = None) -> None:
         from gripper_bringup.process_group import SuiteOptions, run_suite
         options = SuiteOptions(backend=args.backend, port=args.port, namespace=args.namespace,
                                params_file=args.params, scenario=args.scenario,
-                               rate_hz=args.rate_hz, composed=args.composed)
+                               rate_hz=args.rate_hz, composed=args.composed,
+                               plant_unit=args.plant_unit)
         if args.backend == 'serial' and not args.port:
             parser.error('--backend serial needs --port DEV')
         sys.exit(run_suite(options))

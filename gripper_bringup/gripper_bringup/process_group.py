@@ -43,6 +43,7 @@ class SuiteOptions:
     rate_hz: float | None = None
     extra_driver_params: list[str] = field(default_factory=list)
     composed: bool = False            # driver, estimator, controller as one process
+    plant_unit: int = -1              # virtual backend: a drawn unit (gripper_sim.units)
 
 
 def _bin(name: str) -> str:
@@ -65,9 +66,13 @@ def suite_processes(options: SuiteOptions, workdir: str) -> list[ProcessSpec]:
                        '--control', os.path.join(workdir, 'gripper_control.sock')]
         if options.rate_hz:
             device_args += ['--rate-hz', str(options.rate_hz)]
+        if options.plant_unit >= 0:
+            device_args += ['--plant-unit', str(options.plant_unit)]
         specs.append(ProcessSpec('virtual_device', [_bin('virtual_device'), *device_args],
                                  ready_file=link, stop_last=True))
         driver_params += ['backend:=serial', f'serial.port:={link}']
+    elif options.plant_unit >= 0:
+        raise ValueError('--plant-unit needs the virtual backend')
     elif options.backend == 'serial':
         if not options.port:
             raise ValueError('--backend serial needs --port DEV')

@@ -4,6 +4,8 @@ from __future__ import annotations
 import pathlib
 import sys
 
+import pytest
+
 from gripper_bringup.process_group import ProcessGroup, ProcessSpec, SuiteOptions, suite_processes
 
 # Logs "<name> interrupted <t>" on SIGINT, takes 0.3 s to tear down, logs "<name> exited <t>".
@@ -56,3 +58,13 @@ def test_composed_suite_is_one_process_with_the_drivers_parameters(tmp_path: pat
     assert one[1:] == driver[1:]
     assert 'serial.port:=' + str(tmp_path / 'gripper_tty') in one
     assert 'rate_hz:=1000.0' in one
+
+
+def test_a_plant_unit_goes_to_the_virtual_device_only(tmp_path: pathlib.Path):
+    device = suite_processes(SuiteOptions(plant_unit=3), str(tmp_path))[0]
+    assert device.name == 'virtual_device'
+    assert device.argv[device.argv.index('--plant-unit') + 1] == '3'
+    plain = suite_processes(SuiteOptions(), str(tmp_path))[0]
+    assert '--plant-unit' not in plain.argv
+    with pytest.raises(ValueError, match='virtual backend'):
+        suite_processes(SuiteOptions(backend='sim', plant_unit=3), str(tmp_path))
