@@ -25,6 +25,27 @@ from gripper_common.stamps import header_stamp_s
 from gripper_msgs.msg import ArmatureCommand, SensorReadings
 
 
+class StepStats:
+    """Steps and sample-to-command delays, reported on /diagnostics as the controller does
+    (``control_rate_hz_achieved``, ``sample_to_command_ms``); bench/_bare_suite.py's bare
+    controller reports with it too."""
+
+    def __init__(self) -> None:
+        self.rates = RateWindow('steps')
+        self.delays = DelayWindow()
+
+    def step(self, issued, message) -> None:
+        self.rates.count('steps')
+        self.delays.record(issued.nanoseconds * 1e-9 - header_stamp_s(message))
+
+    def publish(self, node: Node, publisher, text: str) -> None:
+        status = DiagnosticStatus(name=f'{node.get_fully_qualified_name()}: relay',
+                                  message=text)
+        publish_status(node, publisher, status, {
+            'control_rate_hz_achieved': round(self.rates.rates_hz()['steps'], 1),
+            'sample_to_command_ms': self.delays.summary()})
+
+
 class BareRelay(Node):
     def __init__(self, namespace: str) -> None:
         super().__init__('bare_relay', namespace=namespace)
@@ -33,24 +54,16 @@ class BareRelay(Node):
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(SensorReadings, 'sensors', self._on_sensors,
                                  LATEST_SAMPLE_QOS)
-        self.rates = RateWindow('steps')
-        self.delays = DelayWindow()
-        self.create_timer(1.0, self._diagnostics)
+        self.stats = StepStats()
+        self.create_timer(1.0, lambda: self.stats.publish(self, self.diagnostics_pub,
+                                                          'bare relay'))
 
     def _on_sensors(self, message: SensorReadings) -> None:
         command = ArmatureCommand(voltage=0.0)
         issued = self.get_clock().now()
         command.header.stamp = issued.to_msg()
         self.command_pub.publish(command)
-        self.rates.count('steps')
-        self.delays.record(issued.nanoseconds * 1e-9 - header_stamp_s(message))
-
-    def _diagnostics(self) -> None:
-        status = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: relay',
-                                  message='bare relay')
-        publish_status(self, self.diagnostics_pub, status, {
-            'control_rate_hz_achieved': round(self.rates.rates_hz()['steps'], 1),
-            'sample_to_command_ms': self.delays.summary()})
+        self.stats.step(issued, message)
 
 
 def main() -> None:

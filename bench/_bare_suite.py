@@ -23,17 +23,15 @@ import argparse
 import sys
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from _bare_relay import StepStats
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
-from gripper_common.diagnostics import publish_status
 from gripper_common.node_runner import run_nodes
 from gripper_common.qos import COMMAND_QOS, LATEST_SAMPLE_QOS
-from gripper_common.rates import DelayWindow, RateWindow
-from gripper_common.stamps import header_stamp_s
 from gripper_msgs.msg import (
     ArmatureCommand,
     ContactEstimate,
@@ -103,9 +101,9 @@ class BareController(Node):
         self.create_subscription(SensorReadings, 'sensors', self._on_sensors, LATEST_SAMPLE_QOS)
         self.create_subscription(ContactEstimate, 'contact', self._on_contact, CONTACT_QOS,
                                  raw=True)
-        self.rates = RateWindow('steps')
-        self.delays = DelayWindow()
-        self.create_timer(1.0, self._diagnostics)
+        self.stats = StepStats()
+        self.create_timer(1.0, lambda: self.stats.publish(self, self.diagnostics_pub,
+                                                          'bare controller'))
 
     def _on_contact(self, _serialized: bytes) -> None:
         pass
@@ -124,15 +122,7 @@ class BareController(Node):
         if now_s - self.last_state_s >= self.STATE_PERIOD_S:
             self.last_state_s = now_s
             self.state_pub.publish(GripperState(header=command.header, opening=message.opening))
-        self.rates.count('steps')
-        self.delays.record(issued.nanoseconds * 1e-9 - header_stamp_s(message))
-
-    def _diagnostics(self) -> None:
-        status = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: relay',
-                                  message='bare controller')
-        publish_status(self, self.diagnostics_pub, status, {
-            'control_rate_hz_achieved': round(self.rates.rates_hz()['steps'], 1),
-            'sample_to_command_ms': self.delays.summary()})
+        self.stats.step(issued, message)
 
 
 def factory(role: str, namespace: str, rate_hz: float, joints_every: int = 1):
