@@ -1,8 +1,10 @@
 """Finger beam mechanics: the eight gauge strains from the contact, and closed-form inverses.
 
-ROS-free. This module is the project's one implementation of the equations of SPEC §6 (report
-§4.1): the simulator computes its gauge strains with :func:`gripper_strains`, the estimator
-inverts them, and the controller's holding force is :func:`holding_force_n` (eq. 4.45).
+ROS-free. This module is the estimator's and the controller's one implementation of the
+equations of SPEC §6 (report §4.1): the estimator inverts :func:`gripper_strains`, and the
+controller's holding force is :func:`holding_force_n` (eq. 4.45). The simulator's gauges are
+its own (gripper_sim.gauges, from the beam's stresses): a world built from these equations
+would prove nothing about real gauges.
 
 Conventions. Each finger carries an equivalent point force at (d_x, d_y): F_z is the holding
 force, normal to the face; d_y is measured along the beam from the finger's lower front gauge,
