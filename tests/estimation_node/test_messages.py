@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 from builtin_interfaces.msg import Time as TimeMsg
+from rclpy.serialization import serialize_message
 from std_msgs.msg import Header
 
 from gripper_common.stamps import stamp_s
@@ -106,12 +107,15 @@ def test_no_wrench_out_of_contact():
 
 def test_a_message_filled_in_place_equals_a_new_one_and_keeps_nothing_old():
     """The node fills one ContactEstimate and two WrenchStamped per sample: what it publishes
-    must be what a new message would carry, with nothing left of the previous sample."""
+    must be what a new message would carry, with nothing left of the previous sample. Judged
+    on the serialized bytes, what goes on the wire: NaN fields (the face load while no grasp
+    is tracked) are never == themselves."""
     sections = BeamSections.from_params(DESCRIPTION.beam)
     force = np.array([1.0, 0.5, 9.0])
     strain = gripper_strains(sections, [force, force * [1, -1, 1]], [(0.0, 0.025), (0, 0.025)])
     core = ContactEstimator(None, DESCRIPTION)
-    touching = [core.update(0.002 * k, strain, 0.04) for k in range(20)][-1]
+    touching = [core.update(0.002 * k, strain, 0.04) for k in range(400)][-1]
+    assert touching.slip.tracking, 'a settled grasp: the face load is tracked (finite)'
     free = ContactEstimator(None, DESCRIPTION).update(0.0, np.zeros(8), 0.06)
     first = Header(stamp=TimeMsg(sec=3), frame_id='gripper')
     later = Header(stamp=TimeMsg(sec=4, nanosec=7), frame_id='other')
@@ -121,6 +125,6 @@ def test_a_message_filled_in_place_equals_a_new_one_and_keeps_nothing_old():
     for result in (free, touching):
         filled = estimate_message(result, later, into=reused)
         assert filled is reused
-        assert filled == estimate_message(result, later)
+        assert serialize_message(filled) == serialize_message(estimate_message(result, later))
         assert wrench_messages(result, later.stamp, ('a', 'b'), into=wrenches) == \
             wrench_messages(result, later.stamp, ('a', 'b'))
