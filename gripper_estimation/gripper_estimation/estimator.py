@@ -293,7 +293,6 @@ class ContactEstimator:
         self.face_load = FaceLoadTracker(self.sections, self.config.slip,
                                          self.config.strain_sigma,
                                          self.config.strain_drift_per_sqrt_s)
-        self._pair: PairEstimate | None = None   # the last both-finger estimate
         self._short = RunningWindow(self.config.filter_samples, GAUGE_COUNT)
         self._long = RunningWindow(self.config.location_filter_samples, GAUGE_COUNT)
         self._long_contact: tuple[bool, bool] = (False, False)  # the state _long started in
@@ -373,8 +372,7 @@ class ContactEstimator:
         windows = (eps, len(self._short), eps_long, max(len(self._long), 1))
         self._residual_scale = self._noise_share(len(self._short))
         if contact[0] and contact[1]:
-            result = self._both(stamp_s, windows, opening_m)
-            result = self._slip(result, raw - self.zero.offsets)
+            result = self._both(stamp_s, windows, opening_m, raw - self.zero.offsets)
         else:
             self.face_load.unlock()
             result = self._at_most_one(stamp_s, windows, contact, fz, opening_m)
@@ -669,7 +667,7 @@ class ContactEstimator:
             tangential_valid=True,
         )
 
-    def _slip(self, result: ContactResult, zeroed: np.ndarray) -> ContactResult:
+    def _slip(self, result: ContactResult, locations_m, zeroed: np.ndarray) -> ContactResult:
         """Both fingers touch: the face load from the contact points locked once the grasp
         settled (:mod:`face_load`): a full location window, both locations determined, the
         holding force steady over the window."""
@@ -684,12 +682,13 @@ class ContactEstimator:
             if abs(result.holding_force_n - held_n) > \
                     self.config.slip.lock_steady_fraction * abs(held_n):
                 return result
-            tracker.lock(result.stamp_s, self._pair.locations_m, long_mean, len(self._long))
+            tracker.lock(result.stamp_s, locations_m, long_mean, len(self._long))
         return replace(result, slip=tracker.update(result.stamp_s, zeroed))
 
-    def _both(self, stamp_s, windows, opening_m) -> ContactResult:
+    def _both(self, stamp_s, windows, opening_m, zeroed) -> ContactResult:
+        """Both fingers touch: the pair estimate, then the slip warning on its locations
+        (``zeroed``: this sample's strains less the zero)."""
         estimate = self._pair_estimate(*windows)
-        self._pair = estimate
         force1 = estimate.force1_n
         forces = (force1, finger2_force(force1))
         fingers = tuple(
@@ -704,7 +703,7 @@ class ContactEstimator:
             )
             for i in range(2)
         )
-        return self._finish(
+        result = self._finish(
             stamp_s,
             fingers,
             estimate.holding_force_n,
@@ -714,6 +713,7 @@ class ContactEstimator:
             _MODEL_NAMES[self.config.method],
             estimate.tangential_significant,
         )
+        return self._slip(result, estimate.locations_m, zeroed)
 
     def _finish(
         self,

@@ -143,10 +143,10 @@ class FaceLoadTracker:
         self.drift_per_sqrt_s = drift_per_sqrt_s
         self._window = RunningWindow(config.filter_samples, GAUGE_COUNT)
         self._rows: tuple[np.ndarray, np.ndarray] | None = None
+        self._load_gain2 = 0.0           # |load row|^2: the load's variance per gauge variance
         self._load_at_lock_n = 0.0
         self._lock_s = 0.0
         self._lock_variance_n2 = 0.0     # the lock's own share of the load's variance
-        self.locked_locations_m: np.ndarray | None = None
 
     @property
     def locked(self) -> bool:
@@ -156,17 +156,15 @@ class FaceLoadTracker:
         """Fix the contact points; the load is counted from ``strain_mean`` (the mean of
         ``samples`` zeroed readings at these points), taken as no load along the faces."""
         self._rows = locked_force_rows(self.sections, locations_m)
-        self.locked_locations_m = np.asarray(locations_m, dtype=float).reshape(2, 2).copy()
         load_row = self._rows[0]
+        self._load_gain2 = float(load_row @ load_row)
         self._load_at_lock_n = float(load_row @ np.asarray(strain_mean, dtype=float))
-        self._lock_variance_n2 = float(load_row @ load_row) * self.strain_sigma ** 2 / \
-            max(samples, 1)
+        self._lock_variance_n2 = self._load_gain2 * self.strain_sigma ** 2 / max(samples, 1)
         self._lock_s = float(stamp_s)
         self._window.reset()
 
     def unlock(self) -> None:
         self._rows = None
-        self.locked_locations_m = None
         self._window.reset()
 
     def update(self, stamp_s: float, strain) -> SlipReport:
@@ -180,8 +178,7 @@ class FaceLoadTracker:
         normal_n = float(normal_row @ mean)
         drift_variance = self.drift_per_sqrt_s ** 2 * max(float(stamp_s) - self._lock_s, 0.0)
         per_gauge_variance = self.strain_sigma ** 2 / len(self._window) + drift_variance
-        load_sd_n = math.sqrt(float(load_row @ load_row) * per_gauge_variance
-                              + self._lock_variance_n2)
+        load_sd_n = math.sqrt(self._load_gain2 * per_gauge_variance + self._lock_variance_n2)
         if normal_n < self.config.min_normal_force_n:
             return SlipReport(True, load_n, load_sd_n, math.nan, False, 0.0)
         use = abs(load_n) / normal_n
