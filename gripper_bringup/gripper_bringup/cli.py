@@ -12,11 +12,12 @@ import sys
 
 from gripper_common.stop_signals import terminate_as_interrupt
 from gripper_common.transport import use_suite_transport
+from gripper_control.slip_reflex import REFLEX_OFF, REFLEX_ON, REFLEX_PARAMETER
 
 EXIT_REFUSED, EXIT_USAGE, EXIT_NO_SUITE = 1, 2, 3
 LEVELS = {'low': 1, 'medium': 2, 'high': 3}
 # SetForce.srv slip_reflex: as the controller's parameter, on, off.
-SLIP_REFLEX = {'parameter': 0, 'on': 1, 'off': 2}
+SLIP_REFLEX = {'parameter': REFLEX_PARAMETER, 'on': REFLEX_ON, 'off': REFLEX_OFF}
 
 
 def finite_float(text: str) -> float:

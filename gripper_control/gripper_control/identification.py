@@ -3,7 +3,7 @@
 ROS-free. The time-optimal law, the braking point and the force feed-forward rest on c1 and c2
 of eq. 2.16 (SPEC §3), which the report took from its Table 1 and checked offline (Fig. 1).
 A real unit differs. With the fingers free, :class:`ExcitationPlan` applies voltage steps of
-both signs and three sizes around where the fingers stand, and :func:`fit_plant` fits the
+both signs and five sizes around where the fingers stand, and :func:`fit_plant` fits the
 model that the positioner uses to the potentiometer's record of that motion:
 
     motor side:  v' = -c2 v + c1 (u - U_c sgn v)      (eq. 2.16 with Coulomb friction)
@@ -14,10 +14,11 @@ dead zone friction puts in the voltage. The viscous friction adds b / M to c2. A
 cannot tell it from the back EMF's damping, and the driver has no current sensor, so the fitted
 c2 is the effective one, which is the one the positioner needs.
 
-The fit is an output-error one. The model is run through the applied voltages of the record,
-sample by sample: exact under a zero-order hold between samples, sticking when friction stops
-it, with the play of the backlash. It is compared with the measured openings, and the
-parameters are found by least squares (scipy.optimize.least_squares). The unknowns are c1, c2,
+The fit is an output-error one. The model is run through the applied voltages of the record
+(held from each sample to the next), event by event in closed form (:func:`simulate_openings`),
+sticking when friction stops it, with the play of the backlash. It is compared with the
+measured openings, and the parameters are found by least squares
+(scipy.optimize.least_squares), polished without derivatives. The unknowns are c1, c2,
 U_c, B, the opening at the start, and where the motor started in the gap. Differentiating the
 record instead would not work: one potentiometer count is 0.069 mm, about four samples of
 travel at full speed. Standard deviations come from the Jacobian at the solution, scaled by the
@@ -26,7 +27,7 @@ residual.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import least_squares, minimize
@@ -85,10 +86,8 @@ class IdentifiedPlant:
 
     def model(self, nominal: PlantModel) -> PlantModel:
         """The controller's model with the identified c1 and c2 (the rest as ``nominal``)."""
-        return PlantModel(c1_m_per_v_s2=self.c1_m_per_v_s2.value, c2_per_s=self.c2_per_s.value,
-                          max_voltage_v=nominal.max_voltage_v,
-                          blocked_force_n_per_v=nominal.blocked_force_n_per_v,
-                          reflected_mass_kg=nominal.reflected_mass_kg)
+        return replace(nominal, c1_m_per_v_s2=self.c1_m_per_v_s2.value,
+                       c2_per_s=self.c2_per_s.value)
 
 
 def simulate_openings(times_s, voltages_v, c1: float, c2: float, friction_v: float,
@@ -177,8 +176,9 @@ def fit_plant(times_s, voltages_v, openings_m, nominal: PlantModel,
     lower = [0.3, 0.3, 0.0, 0.0, -np.inf, -1.0]
     upper = [3.0, 3.0, 5.0, 20.0, np.inf, 1.0]
     solution = least_squares(residual, start, bounds=(lower, upper), diff_step=1e-4)
-    # The model's sticking and play make the cost rough on the scale of a finite difference,
-    # which can stop the gradient search early: a derivative-free polish from its answer.
+    # A derivative-free polish from the gradient search's answer: the sticking and the play
+    # bend the cost abruptly; with a per-sample model the gradient search alone stopped after
+    # 20 evaluations with the friction 9 % low on one unit. The README's figures include it.
     def cost(p):
         r = residual(p)
         return float(r @ r)

@@ -190,7 +190,9 @@ class Supervisor:
                                         self.config.force)
         self.stall = StallDetector(self.config.stall_window_s, self.config.stall_progress_m)
         self.reflex = SlipReflex(self.config.slip_reflex)
-        self._reflex_raising = False   # FORCE_CONTROL towards a target the reflex raised
+        # FORCE_CONTROL towards a target the reflex raised: set there, and cleared by the
+        # one other way into the force loop (_start_force), so no other place needs it.
+        self._reflex_raising = False
         self._mode = Mode.IDLE      # the initial mode; every change goes through _enter
         self.detail = 'idle'
         self.latest_fault: str | None = None   # in FAULT: the newest fault (detail: the first)
@@ -235,7 +237,6 @@ class Supervisor:
             self.identification.abort(f'a move to {intent.opening_m:.4f} m')
         self.intent = intent
         self.reflex.arm(False)
-        self._reflex_raising = False
         self.target_opening_m = intent.opening_m
         self.target_force_n = None
         self.positioner.set_target(intent.opening_m)
@@ -267,7 +268,6 @@ class Supervisor:
             self.identification.abort(f'a grasp at {intent.force_n:.2f} N')
         self.intent = intent
         self.reflex.arm(intent.slip_reflex)
-        self._reflex_raising = False
         self.target_force_n = intent.force_n
         self.stalled = False
         self._goal = None
@@ -529,7 +529,6 @@ class Supervisor:
         if self.identification is not None:
             self.identification.abort(reason)
         self.intent = None
-        self._reflex_raising = False
         self.positioner.clear()
         self.regulator.reset()
         self._goal_approach_from_m = None
@@ -582,7 +581,6 @@ class Supervisor:
         """Open until the fingers are free, then close onto the object again at contact speed
         (ForceRegulator's docstring says why)."""
         cfg = self.config
-        self._reflex_raising = False
         self._contact_opening_m = None
         self._regrasp_clearing = True
         self._regrasp_since_s = e.time_s
