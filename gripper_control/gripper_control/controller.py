@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gripper_common.reasons import coded
+from gripper_control.end_stops import EndStopSearch
 from gripper_control.identification import ExcitationPlan, IdentificationRun
 from gripper_control.low_pass import low_pass
 from gripper_control.modes import (
@@ -62,13 +63,15 @@ class Measurement:
     sequence: int | None = None
     fault: bool = False
     fault_reason: str = ''
+    potentiometer_counts: int | None = None
 
 
 def measurement_from_strain(sections: BeamSections, strain, *, stamp_s: float,
                             opening_m: float, opening_rate_m_per_s: float = 0.0,
                             armature_voltage_v: float | None = None,
                             sequence: int | None = None, fault: bool = False,
-                            fault_reason: str = '') -> Measurement:
+                            fault_reason: str = '',
+                            potentiometer_counts: int | None = None) -> Measurement:
     """A :class:`Measurement` from the eight gauges' strains and the rest of a sample: the
     suite's one conversion (the node's SensorReadings, the tests' calibrated samples). The
     fingers' forces are F_z of eq. 4.45 (:func:`gripper_estimation.beam.finger_holding_forces_n`,
@@ -78,7 +81,7 @@ def measurement_from_strain(sections: BeamSections, strain, *, stamp_s: float,
                        finger_forces_n=(float(forces[0]), float(forces[1])),
                        opening_rate_m_per_s=opening_rate_m_per_s,
                        armature_voltage_v=armature_voltage_v, sequence=sequence, fault=fault,
-                       fault_reason=fault_reason)
+                       fault_reason=fault_reason, potentiometer_counts=potentiometer_counts)
 
 
 def measurement_from_sample(sample: CalibratedSample, sections: BeamSections, *,
@@ -90,7 +93,8 @@ def measurement_from_sample(sample: CalibratedSample, sections: BeamSections, *,
                                    opening_rate_m_per_s=opening_rate_m_per_s,
                                    armature_voltage_v=sample.raw.armature_voltage_v,
                                    sequence=sample.raw.sequence, fault=fault,
-                                   fault_reason=fault_reason)
+                                   fault_reason=fault_reason,
+                                   potentiometer_counts=sample.raw.potentiometer_counts)
 
 
 def holding_force_n(finger_forces_n, free_below_n: float = 0.0) -> float:
@@ -318,13 +322,15 @@ class GripperController:
         reflex = ', slip reflex on' if intent.slip_reflex else ''
         return Reply.accepted(f'grasping with {intent.force_n:.2f} N ({width}{reflex})')
 
-    def identify(self, plan: ExcitationPlan | None = None,
-                 margin_m: float = 2e-3) -> Reply:
-        """Start the identification's excitation (:mod:`gripper_control.identification`):
-        refused in FAULT, before the first sample, while a move or a grasp runs, with a force
-        on the fingers, or without the stroke the plan needs (with ``margin_m`` to spare) on
-        either side of the opening. Its record is :attr:`identification` once the mode has
-        left IDENTIFYING; :meth:`use_model` puts a fitted model to work."""
+    def identify(self, plan: ExcitationPlan | None = None, margin_m: float = 2e-3, *,
+                 end_stops: bool = True) -> Reply:
+        """Start the identification (:mod:`gripper_control.identification`): the plan's
+        excitation, then with ``end_stops`` the potentiometer's check against both end stops
+        (:mod:`gripper_control.end_stops`). Refused in FAULT, before the first sample, while a
+        move or a grasp runs, with a force on the fingers, or without the stroke the plan
+        needs (with ``margin_m`` to spare) on either side of the opening. Its record is
+        :attr:`identification` once the mode has left IDENTIFYING; :meth:`use_model` puts a
+        fitted model to work."""
         refused = self._refuse_in_fault()
         if refused:
             return refused
@@ -351,10 +357,16 @@ class GripperController:
                 f'{opening_m * 1e3:.1f} mm open of {last.opening_m:.4f} m (plus '
                 f'{margin_m * 1e3:.0f} mm): outside the stroke {stroke.min_opening_m:.4f}-'
                 f'{stroke.max_opening_m:.4f} m; move to mid-stroke first'))
-        self.identification = IdentificationRun(plan, last.stamp_s)
+        search = None
+        if end_stops:
+            def search(start_m: float) -> EndStopSearch:
+                return EndStopSearch(stroke, self.description.potentiometer, start_m)
+        self.identification = IdentificationRun(plan, last.stamp_s, search)
         sup.accept_identification(self.identification)
-        return Reply.accepted(f'identifying: {len(plan.step_voltages_v)} voltage steps, '
-                              f'{plan.duration_s:.1f} s, up to {opening_m * 1e3:.1f} mm open')
+        then = ', then both end stops' if end_stops else ''
+        return Reply.accepted(f'identifying: {len(plan.segments())} voltage pieces, '
+                              f'{plan.duration_s:.1f} s, up to {opening_m * 1e3:.1f} mm open'
+                              f'{then}')
 
     def use_model(self, model: PlantModel) -> Reply:
         """Control with ``model`` (identified c1, c2) from now on; only while IDLE, since
@@ -447,7 +459,8 @@ class GripperController:
             self._filter_forces(m, self._step_dt)
             self._last_measurement = m
             if sup.mode == Mode.IDENTIFYING:
-                self.identification.record(m.stamp_s, m.opening_m, applied)
+                self.identification.record(m.stamp_s, m.opening_m, applied,
+                                           m.potentiometer_counts)
             self.plant_check.update(m.stamp_s, applied, m.opening_rate_m_per_s,
                                     sup.mode == Mode.POSITIONING)
         if self.observer.state is None:   # after a fault: restart from the latest sample

@@ -110,6 +110,9 @@ NODE_PARAMETERS = [
     ParameterSpec('plant.c2_per_s', 0.0, 'c2 of eq. 2.16 identified on this unit (effective: '
                   'back EMF and viscous friction); 0 = the description\'s', 0.0, 1000.0,
                   read_only=True),
+    ParameterSpec('identification_end_stops', True, 'identify also checks the potentiometer '
+                  'line against both end stops (drives the fingers fully closed, then open)',
+                  read_only=True),
     ParameterSpec('identification_apply', True, 'control with the result of an identification '
                   '(service identify) as soon as it is fitted', read_only=True),
 ]
@@ -181,7 +184,9 @@ class ControllerNode(Node):
         self.create_service(SetOpening, 'set_opening', self._on_set_opening)
         self.create_service(SetForce, 'set_force', self._on_set_force)
         self.create_service(Trigger, 'stop', self._on_stop)
-        self.identification = IdentificationEndpoint(self, self.parameters['identification_apply'])
+        self.identification = IdentificationEndpoint(
+            self, self.parameters['identification_apply'],
+            self.parameters['identification_end_stops'])
         kinds = self._goal_kinds()
         self._actions = [self._serve(kind) for kind in kinds]
         if self._on_sample_step:
@@ -221,7 +226,8 @@ class ControllerNode(Node):
             self.sections, strain, stamp_s=stamp_s, opening_m=message.opening,
             opening_rate_m_per_s=message.opening_rate,
             armature_voltage_v=message.armature_voltage, sequence=message.sequence,
-            fault=fault, fault_reason=fault_reason)
+            fault=fault, fault_reason=fault_reason,
+            potentiometer_counts=int(message.potentiometer_counts))
         if self._on_sample_step:
             self._step()
 

@@ -27,42 +27,84 @@ residual.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import least_squares, minimize
 
+from gripper_control.end_stops import EndStopSearch, PotentiometerCheck
 from gripper_control.time_optimal import PlantModel
+from gripper_description.description import PotentiometerParams
 
 
 @dataclass(frozen=True)
 class ExcitationPlan:
-    """Voltage steps (V, each for ``step_s``); the default alternates the sign at 2, 4, 8, 16
-    and 24 V, so that the fingers swing out and back by at most ``travel_m()`` from the start.
-    The small steps weigh the friction (their speed is the most affected by it), the large ones
-    the time constant and the gain."""
+    """Voltage steps (V, each for ``step_s``), then a square-wave sweep like the report's
+    Fig. 1: ``sweep_cycles`` periods of +/-``sweep_voltage_v`` at each of
+    ``sweep_frequencies_hz``; the response at each is read after ``sweep_settle_s`` (two
+    mechanical time constants, 1 / c2 = 91 ms) of it, when the last frequency's transient has
+    died out. The default steps alternate the sign at 2, 4, 8, 16 and 24 V, so
+    that the fingers swing out and back by at most ``travel_m()`` from the start. The small
+    steps weigh the friction (their speed is the most affected by it), the large ones the time
+    constant and the gain; the sweep shows where the model stops holding (Fig. 1: the gear
+    backlash spoils the response above about 3 Hz)."""
 
     step_voltages_v: tuple[float, ...] = (2.0, -2.0, 4.0, -4.0, 8.0, -8.0, 16.0, -16.0, 24.0, -24.0)
-    step_s: float = 0.8
+    step_s: float = 0.6
+    sweep_frequencies_hz: tuple[float, ...] = (1.0, 2.0, 4.0, 8.0)
+    sweep_voltage_v: float = 24.0
+    sweep_cycles: tuple[int, ...] = (2, 2, 3, 4)
+    sweep_settle_s: float = 0.2
+
+    def segments(self) -> list[tuple[float, float]]:
+        """(voltage V, duration s) of each piece of the plan, in order."""
+        pieces = [(voltage, self.step_s) for voltage in self.step_voltages_v]
+        for frequency, cycles in zip(self.sweep_frequencies_hz, self.sweep_cycles, strict=True):
+            half = 0.5 / frequency
+            pieces += [(self.sweep_voltage_v, half), (-self.sweep_voltage_v, half)] * cycles
+        return pieces
+
+    def sweep_windows(self) -> list[tuple[float, float, float]]:
+        """(frequency Hz, start s, end s) of each frequency of the sweep, from the plan's
+        start: where its response is read (after ``sweep_settle_s``)."""
+        start = self.step_s * len(self.step_voltages_v)
+        windows = []
+        for frequency, cycles in zip(self.sweep_frequencies_hz, self.sweep_cycles, strict=True):
+            end = start + cycles / frequency
+            windows.append((frequency, start + self.sweep_settle_s, end))
+            start = end
+        return windows
 
     def voltage_at(self, time_s: float) -> float | None:
         """The voltage at ``time_s`` from the start; None once the plan is over."""
-        index = int(time_s // self.step_s) if time_s >= 0.0 else 0
-        if index >= len(self.step_voltages_v):
-            return None
-        return self.step_voltages_v[index]
+        elapsed = 0.0
+        for voltage, duration in self.segments():
+            elapsed += duration
+            if time_s < elapsed:
+                return voltage
+        return None
+
+    def piece_at(self, time_s: float) -> int:
+        """Which piece (0-based) of :meth:`segments` ``time_s`` falls in."""
+        elapsed = 0.0
+        for index, (_, duration) in enumerate(self.segments()):
+            elapsed += duration
+            if time_s < elapsed:
+                return index
+        return len(self.segments())
 
     @property
     def duration_s(self) -> float:
-        return self.step_s * len(self.step_voltages_v)
+        return math.fsum(duration for _, duration in self.segments())
 
     def travel_m(self, model: PlantModel) -> tuple[float, float]:
         """How far (closing, opening) the fingers may go from the start under the plan, on
         ``model`` at steady speed (an upper bound: steps start from the previous speed's
         opposite sign)."""
         position, low, high = 0.0, 0.0, 0.0
-        for voltage in self.step_voltages_v:
-            position += model.free_speed_m_per_s(voltage) * self.step_s
+        for voltage, duration in self.segments():
+            position += model.free_speed_m_per_s(voltage) * duration
             low, high = min(low, position), max(high, position)
         return -low, high
 
@@ -71,6 +113,21 @@ class ExcitationPlan:
 class Estimate:
     value: float
     stddev: float
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """The frequency response at one frequency of the sweep, opening per volt of the
+    fundamental: measured, of the identified model on the same voltages (friction and
+    backlash included), and of the description's linear model c1 / (s (s + c2))."""
+
+    frequency_hz: float
+    gain_m_per_v: float
+    phase_deg: float
+    model_gain_m_per_v: float
+    model_phase_deg: float
+    nominal_gain_m_per_v: float
+    nominal_phase_deg: float
 
 
 @dataclass(frozen=True)
@@ -83,11 +140,20 @@ class IdentifiedPlant:
     backlash_m: Estimate
     residual_rms_m: float
     samples: int
+    sweep: tuple[SweepPoint, ...] = ()
+    potentiometer: PotentiometerCheck | None = None
 
-    def model(self, nominal: PlantModel) -> PlantModel:
-        """The controller's model with the identified c1 and c2 (the rest as ``nominal``)."""
-        return replace(nominal, c1_m_per_v_s2=self.c1_m_per_v_s2.value,
-                       c2_per_s=self.c2_per_s.value)
+    def model(self, nominal: PlantModel, line: PotentiometerParams | None = None
+              ) -> PlantModel:
+        """The controller's model with the identified c1 and c2 (the rest as ``nominal``).
+
+        c1 is in true metres once the end stops were read; a controller that reads the
+        opening through ``line`` (not yet the stops' line) gets it in that line's metres."""
+        c1 = self.c1_m_per_v_s2.value
+        check = self.potentiometer
+        if line is not None and check is not None and check.complete:
+            c1 *= line.metres_per_count / check.line()[0]
+        return replace(nominal, c1_m_per_v_s2=c1, c2_per_s=self.c2_per_s.value)
 
 
 def simulate_openings(times_s, voltages_v, c1: float, c2: float, friction_v: float,
@@ -152,11 +218,56 @@ def simulate_openings(times_s, voltages_v, c1: float, c2: float, friction_v: flo
     return out
 
 
+def fundamental(times_s, values, frequency_hz: float) -> complex:
+    """The complex amplitude at ``frequency_hz`` of ``values`` over a window of whole
+    periods, by least squares on (sin, cos, 1, t): the trend soaks up the drift a square wave
+    leaves from the window's start."""
+    t = np.asarray(times_s, dtype=float)
+    t = t - t[0]
+    w = 2.0 * math.pi * frequency_hz
+    basis = np.column_stack((np.sin(w * t), np.cos(w * t), np.ones_like(t), t))
+    (a, b, _, _), *_ = np.linalg.lstsq(basis, np.asarray(values, dtype=float), rcond=None)
+    return complex(b, -a)     # a sin + b cos = Re((b - i a) e^{i w t})
+
+
+def _gain_phase(response: complex) -> tuple[float, float]:
+    phase = math.degrees(math.atan2(response.imag, response.real))
+    return abs(response), phase - 360.0 if phase > 0.0 else phase
+
+
+def sweep_response(times_s, voltages_v, openings_m, model_openings_m, windows,
+                   nominal: PlantModel) -> tuple[SweepPoint, ...]:
+    """Fig. 1 at the sweep's frequencies: ``windows`` are (Hz, start s, end s) on the
+    record's clock; the response is opening over voltage at the fundamental, measured and of
+    the model run on the same record; the nominal one is the linear c1 / (s (s + c2))."""
+    times = np.asarray(times_s, dtype=float)
+    points = []
+    for frequency, start, end in windows:
+        inside = (times >= start) & (times < end)
+        if np.count_nonzero(inside) < 8:
+            continue
+        t = times[inside]
+        drive = fundamental(t, np.asarray(voltages_v)[inside], frequency)
+        if abs(drive) == 0.0:
+            continue
+        gain, phase = _gain_phase(fundamental(t, np.asarray(openings_m)[inside], frequency)
+                                  / drive)
+        model_gain, model_phase = _gain_phase(
+            fundamental(t, np.asarray(model_openings_m)[inside], frequency) / drive)
+        s = 2j * math.pi * frequency
+        nominal_gain, nominal_phase = _gain_phase(
+            nominal.c1_m_per_v_s2 / (s * (s + nominal.c2_per_s)))
+        points.append(SweepPoint(frequency, gain, phase, model_gain, model_phase,
+                                 nominal_gain, nominal_phase))
+    return tuple(points)
+
+
 def fit_plant(times_s, voltages_v, openings_m, nominal: PlantModel,
-              resolution_m: float = 6.9e-5) -> IdentifiedPlant:
+              resolution_m: float = 6.9e-5, sweep_windows=()) -> IdentifiedPlant:
     """Fit c1, c2, U_c and B to a record (stamps, applied voltages, measured openings) of the
     fingers moving free; ``nominal`` starts the search. ``resolution_m`` (one potentiometer
-    count) scales the residual."""
+    count) scales the residual. ``sweep_windows`` ((Hz, start s, end s) from the record's
+    first stamp, :meth:`ExcitationPlan.sweep_windows`) add the frequency response there."""
     times = np.asarray(times_s, dtype=float) - float(times_s[0])
     voltages = np.asarray(voltages_v, dtype=float)
     openings = np.asarray(openings_m, dtype=float)
@@ -208,43 +319,83 @@ def fit_plant(times_s, voltages_v, openings_m, nominal: PlantModel,
         friction_voltage_v=Estimate(float(values[2]), float(stddevs[2])),
         backlash_m=Estimate(float(values[3]), float(stddevs[3])),
         residual_rms_m=math.sqrt(sigma2) * resolution_m,
-        samples=int(times.size))
+        samples=int(times.size),
+        sweep=sweep_response(times, voltages, openings,
+                             simulate_openings(times, voltages, *values), sweep_windows,
+                             nominal))
 
 
 class IdentificationRun:
-    """One excitation on the running controller: the plan's voltage at each sample, and the
-    record (stamp, opening, voltage applied until the next sample) for :func:`fit_plant`.
+    """One identification on the running controller: the plan's voltage at each sample, then
+    (if given) the end-stop search of :mod:`gripper_control.end_stops`; the record (stamp,
+    opening, voltage applied until the next sample) of the plan's part for :func:`fit_plant`.
 
     The voltage a sample reports (SensorReadings.armature_voltage) is what was applied up to
-    that sample, so the voltage held from sample k to k + 1 is the one sample k + 1 reports."""
+    that sample, so the voltage held from sample k to k + 1 is the one sample k + 1 reports.
+    ``end_stops`` makes the search from the opening where the plan ended."""
 
-    def __init__(self, plan: ExcitationPlan, start_s: float) -> None:
+    def __init__(self, plan: ExcitationPlan, start_s: float,
+                 end_stops: Callable[[float], EndStopSearch] | None = None) -> None:
         self.plan = plan
         self.start_s = start_s
+        self._end_stops_from = end_stops
+        self.end_stops: EndStopSearch | None = None
         self._stamps: list[float] = []
         self._openings: list[float] = []
         self._applied: list[float] = []
+        self._counts: list[int | None] = []
+        self._latest: tuple[float, float, int | None, float] | None = None
         self.done = False
         self.aborted: str | None = None     # why it ended before the plan did
+        self.detail = 'identifying'
 
     def abort(self, why: str) -> None:
         if not self.done:
             self.done, self.aborted = True, why
 
     def voltage(self, time_s: float) -> float | None:
-        """The plan's voltage at sample time ``time_s``; None once it is over."""
-        return self.plan.voltage_at(time_s - self.start_s)
+        """The voltage at sample time ``time_s``; None once the run is over."""
+        if self.end_stops is None:
+            elapsed = time_s - self.start_s
+            voltage = self.plan.voltage_at(elapsed)
+            if voltage is not None:
+                pieces = len(self.plan.segments())
+                self.detail = (f'identifying: piece {self.plan.piece_at(elapsed) + 1} of '
+                               f'{pieces}, {voltage:+.0f} V')
+                return voltage
+            if self._end_stops_from is None or self._latest is None:
+                return None
+            self.end_stops = self._end_stops_from(self._latest[1])
+        voltage = self.end_stops.voltage(*self._latest)
+        self.detail = f'identifying: {self.end_stops.detail}'
+        return voltage
 
-    def record(self, stamp_s: float, opening_m: float, applied_v: float) -> None:
+    def record(self, stamp_s: float, opening_m: float, applied_v: float,
+               counts: int | None = None) -> None:
+        self._latest = (stamp_s, opening_m, counts, applied_v)
+        if self.end_stops is not None:
+            return
         self._stamps.append(stamp_s)
         self._openings.append(opening_m)
         self._applied.append(applied_v)
+        self._counts.append(counts)
 
     @property
     def samples(self) -> int:
         return len(self._stamps)
 
     def fit(self, nominal: PlantModel, resolution_m: float = 6.9e-5) -> IdentifiedPlant:
-        """Fit the record (raises ValueError for a record too short or broken)."""
-        return fit_plant(self._stamps[:-1], self._applied[1:], self._openings[:-1], nominal,
-                         resolution_m)
+        """Fit the record (raises ValueError for a record too short or broken). With both
+        end stops read, the openings are the raw counts through the line the stops gave, so
+        that c1 and the backlash are in true metres, not in the description's line's."""
+        offset = self._stamps[0] - self.start_s if self._stamps else 0.0
+        windows = [(f, a - offset, b - offset) for f, a, b in self.plan.sweep_windows()]
+        check = self.end_stops.check if self.end_stops is not None else None
+        openings = self._openings
+        if check is not None and check.complete and None not in self._counts:
+            per_count, _, zero_m, _ = check.line()
+            openings = [zero_m + per_count * counts for counts in self._counts]
+            resolution_m = per_count
+        plant = fit_plant(self._stamps[:-1], self._applied[1:], openings[:-1], nominal,
+                          resolution_m, windows)
+        return replace(plant, potentiometer=check)

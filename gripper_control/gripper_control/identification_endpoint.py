@@ -30,12 +30,45 @@ RESULT_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
 POLL_PERIOD_S = 0.1
 
 
+POTENTIOMETER_FIELDS = ('closed_stop_counts', 'closed_stop_counts_stddev', 'open_stop_counts',
+                        'open_stop_counts_stddev', 'metres_per_count', 'metres_per_count_stddev',
+                        'potentiometer_offset', 'potentiometer_offset_stddev',
+                        'closed_stop_error', 'open_stop_error')
+
+
+def fill_sweep(message: IdentifiedPlant, sweep) -> None:
+    """The sweep's points (gripper_control.identification.SweepPoint) into the arrays."""
+    for field, attribute in (('sweep_frequency', 'frequency_hz'),
+                             ('sweep_gain', 'gain_m_per_v'), ('sweep_phase', 'phase_deg'),
+                             ('sweep_model_gain', 'model_gain_m_per_v'),
+                             ('sweep_model_phase', 'model_phase_deg'),
+                             ('sweep_nominal_gain', 'nominal_gain_m_per_v'),
+                             ('sweep_nominal_phase', 'nominal_phase_deg')):
+        setattr(message, field, [float(getattr(point, attribute)) for point in sweep])
+
+
+def fill_potentiometer(message: IdentifiedPlant, check) -> None:
+    """The end stops' check (gripper_control.end_stops.PotentiometerCheck)."""
+    per_count, per_count_sd, offset, offset_sd = check.line()
+    message.potentiometer_checked = check.complete
+    message.potentiometer_message = check.summary()
+    message.closed_stop_counts = check.closed.counts
+    message.closed_stop_counts_stddev = check.closed.counts_stddev
+    message.open_stop_counts = check.open.counts
+    message.open_stop_counts_stddev = check.open.counts_stddev
+    message.metres_per_count, message.metres_per_count_stddev = per_count, per_count_sd
+    message.potentiometer_offset, message.potentiometer_offset_stddev = offset, offset_sd
+    message.closed_stop_error = check.nominal_error_m(check.closed)
+    message.open_stop_error = check.nominal_error_m(check.open)
+
+
 class IdentificationEndpoint:
     """Owns the service, the topic and the worker; ``node.core`` is the controller core."""
 
-    def __init__(self, node, apply: bool) -> None:
+    def __init__(self, node, apply: bool, end_stops: bool = True) -> None:
         self.node = node
         self.apply = apply
+        self.end_stops = end_stops
         self.publisher = node.create_publisher(IdentifiedPlant, 'identified_plant', RESULT_QOS)
         node.create_service(Trigger, 'identify', self._on_identify)
         self._worker = concurrent.futures.ThreadPoolExecutor(max_workers=1)
@@ -48,7 +81,7 @@ class IdentificationEndpoint:
             response.success, response.message = False, \
                 'no_sensor_data: no sensor data yet (is the driver running?)'
             return response
-        reply = self.node.core.identify()
+        reply = self.node.core.identify(end_stops=self.end_stops)
         response.success, response.message = reply.success, reply.message
         if reply.success:
             self._run = self.node.core.identification
@@ -84,8 +117,11 @@ class IdentificationEndpoint:
             setattr(message, field, estimate.value)
             setattr(message, f'{field}_stddev', estimate.stddev)
         message.residual_rms = fit.residual_rms_m
+        fill_sweep(message, fit.sweep)
+        if fit.potentiometer is not None:
+            fill_potentiometer(message, fit.potentiometer)
         if self.apply and core.supervisor.mode == Mode.IDLE:
-            reply = core.use_model(fit.model(core.model))
+            reply = core.use_model(fit.model(core.model, core.description.potentiometer))
             message.applied = reply.success
             message.message = f'identified; {reply.message}'
         elif self.apply:
@@ -101,7 +137,13 @@ class IdentificationEndpoint:
                                   friction_voltage=nan, friction_voltage_stddev=nan,
                                   backlash=nan, backlash_stddev=nan, residual_rms=nan,
                                   nominal_c1=nominal.c1_m_per_v_s2,
-                                  nominal_c2=nominal.c2_per_s, applied=False)
+                                  nominal_c2=nominal.c2_per_s, applied=False,
+                                  potentiometer_message='not checked')
+        for field in POTENTIOMETER_FIELDS:
+            setattr(message, field, nan)
+        line = self.node.core.description.potentiometer
+        message.nominal_metres_per_count = line.metres_per_count
+        message.nominal_potentiometer_offset = line.offset_m
         message.header.stamp = self.node.get_clock().now().to_msg()
         return message
 

@@ -17,9 +17,9 @@ ROS-free. Modes (gripper_msgs/GripperState numbers, :class:`gripper_control.mode
 - FORCE_CONTROL -> HOLDING: the force loop, then 0 V in the dead band (self-locking screw).
   A held grasp with its slip reflex armed goes back to FORCE_CONTROL at a higher target
   while slip is reported (:mod:`gripper_control.slip_reflex`).
-- IDENTIFYING: the identification's excitation (:mod:`gripper_control.identification`):
-  the plan's voltage steps with the fingers free; a force on them ends it (IDLE), as does
-  the end of the plan.
+- IDENTIFYING: the identification (:mod:`gripper_control.identification`): the plan's
+  voltage steps and sweep with the fingers free, then the end-stop search; a force on the
+  fingers ends it (IDLE), as does its end.
 - FAULT: set by the controller on a faulted or stale measurement; 0 V; intents refused. The
   first fault stays the detail (the root cause) until FAULT is left; later ones are kept
   beside it (``latest_fault``).
@@ -309,8 +309,8 @@ class Supervisor:
         self._halt('identification')
         self.reflex.arm(False)
         self.identification = run
-        self._enter(Mode.IDENTIFYING, f'identifying: {len(run.plan.step_voltages_v)} voltage '
-                                      f'steps of {run.plan.step_s:g} s')
+        self._enter(Mode.IDENTIFYING, f'identifying: {len(run.plan.segments())} voltage '
+                                      f'pieces, {run.plan.duration_s:.1f} s')
 
     def stop(self, reason: str = 'stopped by request: holding with 0 V') -> None:
         """IDLE with 0 V; an open goal ends (stalled if the supervisor found a stall)."""
@@ -370,11 +370,9 @@ class Supervisor:
         voltage = run.voltage(e.sample_time_s)
         if voltage is None:
             run.done = True
-            self.stop(f'identification: excitation done, {run.samples} samples recorded')
+            self.stop(f'identification: done, {run.samples} samples recorded')
             return 0.0
-        step = int((e.sample_time_s - run.start_s) // run.plan.step_s) + 1
-        self.detail = (f'identifying: step {step} of {len(run.plan.step_voltages_v)}, '
-                       f'{voltage:+.0f} V')
+        self.detail = run.detail
         return voltage
 
     def _positioning(self, e: Estimate) -> float:

@@ -20,3 +20,30 @@ float64 residual_rms                  # m, the fit's residual on the potentiomet
 float64 nominal_c1                    # the description's, for comparison
 float64 nominal_c2
 bool applied                          # the controller now uses c1 and c2
+
+# The frequency response over the excitation's square-wave sweep (report Fig. 1): the opening
+# per volt at each sweep frequency's fundamental; phase in degrees (0 to -360).
+float64[] sweep_frequency             # Hz
+float64[] sweep_gain                  # m/V, measured
+float64[] sweep_phase                 # deg
+float64[] sweep_model_gain            # m/V, the identified model run on the same voltages
+float64[] sweep_model_phase
+float64[] sweep_nominal_gain          # m/V, the description's linear c1 / (s (s + c2))
+float64[] sweep_nominal_phase
+
+# The potentiometer's line (eq. 5.47) checked against the two end stops (the description's
+# stroke): the raw counts read at each stop, the line through them, the description's line.
+bool potentiometer_checked            # both stops read
+string potentiometer_message          # what was read, or why a stop was not
+float64 closed_stop_counts            # NaN when not read
+float64 closed_stop_counts_stddev
+float64 open_stop_counts
+float64 open_stop_counts_stddev
+float64 metres_per_count              # m per count, the line through the stops
+float64 metres_per_count_stddev
+float64 potentiometer_offset          # m, opening at 0 counts
+float64 potentiometer_offset_stddev
+float64 nominal_metres_per_count      # the description's line
+float64 nominal_potentiometer_offset
+float64 closed_stop_error             # m, the description's line at the closed stop minus the stop
+float64 open_stop_error               # m, the same at the open stop

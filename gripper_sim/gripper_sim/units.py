@@ -4,8 +4,12 @@ ROS-free. A real gripper does not match the report's Table 1: motors, screws and
 differ from unit to unit and change with wear. :meth:`PlantUnit.draw` makes a seeded unit whose
 c1 and c2 (eq. 2.16) are scaled by factors drawn uniformly within ``UnitSpread`` (+/-20 % by
 default), with its Coulomb and viscous friction and its backlash drawn in ranges measured on
-small DC gearmotor and lead-screw stages. The simulator runs on the unit's description and plant
-settings; the suite's nodes keep the nominal description, so they are not told.
+small DC gearmotor and lead-screw stages, and its own potentiometer line (eq. 5.47): the end
+stops, which lie where the description says, read a few counts inside the A/D's range instead
+of at 0 and full scale (``UnitSpread.closed_stop_counts``, ``open_stop_counts``), so the
+nominal line misreads the opening by up to about 1 mm. The simulator runs on the unit's
+description and plant settings; the suite's nodes keep the nominal description, so they are
+not told.
 
 How the scaling reaches the motor constants (the description's formulas, eq. 2.16):
 c1 = mu rho k_i K / (M R_a) and c2 = c1 K k_b. The unit's rotor inertia is set so that
@@ -15,7 +19,7 @@ scaled by f2). The blocked force per volt, mu rho K k_i / R_a, is unchanged.
 The unit's true constants, as an identification should find them (:meth:`PlantUnit.truth`):
 c1; the effective c2 + b / M, since the viscous friction b adds to the damping of the back EMF
 and a motion alone cannot tell the two apart; the Coulomb friction as the voltage it takes,
-F_c / (blocked force per volt); the backlash.
+F_c / (blocked force per volt); the backlash; the potentiometer's line.
 """
 from __future__ import annotations
 
@@ -25,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gripper_description.description import GripperDescription
+from gripper_description.description import GripperDescription, PotentiometerParams
 from gripper_sim.plant import PlantConfig
 
 
@@ -39,6 +43,8 @@ class UnitSpread:
     coulomb_friction_n: tuple[float, float] = (5.0, 20.0)
     viscous_friction_n_s_per_m: tuple[float, float] = (1000.0, 4000.0)
     backlash_m: tuple[float, float] = (20e-6, 100e-6)
+    closed_stop_counts: tuple[float, float] = (4.0, 16.0)
+    open_stop_counts: tuple[float, float] = (1007.0, 1019.0)
 
 
 @dataclass(frozen=True)
@@ -49,6 +55,7 @@ class UnitTruth:
     c2_per_s: float                 # effective: back EMF and viscous friction
     friction_voltage_v: float       # Coulomb friction as a voltage, F_c / (N/V blocked)
     backlash_m: float
+    potentiometer: PotentiometerParams
 
 
 @dataclass(frozen=True)
@@ -71,7 +78,12 @@ class PlantUnit:
                             viscous_friction_n_s_per_m=float(
                                 rng.uniform(*spread.viscous_friction_n_s_per_m)),
                             backlash_m=float(rng.uniform(*spread.backlash_m)))
-        return cls(scaled(nominal, f1, f2), plant, f1, f2)
+        # drawn last, so that the units' motors and friction do not depend on them
+        stops = (float(rng.uniform(*spread.closed_stop_counts)),
+                 float(rng.uniform(*spread.open_stop_counts)))
+        description = dataclasses.replace(scaled(nominal, f1, f2),
+                                          potentiometer=line_through_stops(nominal, *stops))
+        return cls(description, plant, f1, f2)
 
     def truth(self) -> UnitTruth:
         d = self.description
@@ -79,7 +91,21 @@ class PlantUnit:
             c1_m_per_v_s2=d.c1_m_per_v_s2,
             c2_per_s=d.c2_per_s + self.plant.viscous_friction_n_s_per_m / d.reflected_mass_kg,
             friction_voltage_v=self.plant.coulomb_friction_n / d.blocked_force_n_per_v,
-            backlash_m=self.plant.backlash_m)
+            backlash_m=self.plant.backlash_m,
+            potentiometer=d.potentiometer)
+
+
+def line_through_stops(nominal: GripperDescription, closed_counts: float, open_counts: float
+                       ) -> PotentiometerParams:
+    """The potentiometer line (eq. 5.47) on which the description's end stops read
+    ``closed_counts`` and ``open_counts``."""
+    stroke = nominal.stroke
+    if not 0.0 <= closed_counts < open_counts <= nominal.potentiometer.counts_max:
+        raise ValueError(f'stop counts must rise within the A/D range, got {closed_counts}, '
+                         f'{open_counts}')
+    per_count = (stroke.max_opening_m - stroke.min_opening_m) / (open_counts - closed_counts)
+    return dataclasses.replace(nominal.potentiometer, metres_per_count=per_count,
+                               offset_m=stroke.min_opening_m - per_count * closed_counts)
 
 
 def scaled(nominal: GripperDescription, c1_factor: float, c2_factor: float

@@ -25,11 +25,13 @@ PERIOD_S = 0.002
 
 def record(unit: PlantUnit, description, seed: int, plan: ExcitationPlan | None = None,
            ideal_sensors: bool = False):
-    """Run the plan open loop on the unit from 4 cm: (stamps, voltages, openings)."""
+    """Run the plan open loop on the unit from 4 cm: (stamps, voltages, openings). The
+    openings are read through the unit's own potentiometer line, as after the end stops'
+    check (tests/control/test_end_stops.py; the controller test below reads the nominal)."""
     plan = plan or ExcitationPlan()
     scenario = dataclasses.replace(load_scenario('none'), initial_opening_m=0.04)
     sim = Simulator(unit.description, scenario, seed=seed, plant_config=unit.plant)
-    calibration = Calibration(description.potentiometer, description.bridge)
+    calibration = Calibration(unit.description.potentiometer, description.bridge)
     for _ in range(25):
         sim.advance(0.0, PERIOD_S)
     start_s = sim.time_s
@@ -112,10 +114,19 @@ def test_a_bad_record_is_refused(description, bad):
 def test_the_plan_says_how_far_it_moves(description):
     plan = ExcitationPlan()
     closing, opening = plan.travel_m(PlantModel.from_description(description))
-    assert closing == pytest.approx(0.0, abs=1e-9) and 0.005 < opening < 0.01
+    assert closing == pytest.approx(0.0, abs=1e-9) and 0.004 < opening < 0.01
     assert plan.voltage_at(0.0) == plan.step_voltages_v[0]
     assert plan.voltage_at(plan.duration_s + 1e-9) is None
-    assert max(abs(v) for v in plan.step_voltages_v) <= 24.0
+    assert max(abs(v) for v, _ in plan.segments()) <= 24.0
+    # the sweep follows the steps: whole periods of +/-24 V at each frequency
+    steps_s = plan.step_s * len(plan.step_voltages_v)
+    assert plan.voltage_at(steps_s + 0.1) == 24.0 and plan.voltage_at(steps_s + 0.6) == -24.0
+    windows = plan.sweep_windows()
+    assert [f for f, _, _ in windows] == list(plan.sweep_frequencies_hz)
+    assert windows[-1][2] == pytest.approx(plan.duration_s)
+    assert windows[0][1] == pytest.approx(steps_s + plan.sweep_settle_s)
+    assert plan.duration_s == pytest.approx(steps_s + sum(
+        c / f for f, c in zip(plan.sweep_frequencies_hz, plan.sweep_cycles, strict=True)))
 
 
 # On the controller ------------------------------------------------------------------------
@@ -127,7 +138,9 @@ def free_loop(description, opening_m: float = 0.04, seed: int = 0, scenario: str
     sim = Simulator(unit.description, dataclasses.replace(load_scenario(scenario),
                                                           initial_opening_m=opening_m),
                     seed=seed, plant_config=unit.plant)
-    loop = ClosedLoop(sim, GripperController(description), record=False)
+    # the suite's description: the driver reads the unit through the nominal line
+    loop = ClosedLoop(sim, GripperController(description), record=False,
+                      description=description)
     loop.run(0.5)
     return unit, loop
 
@@ -140,16 +153,33 @@ def test_the_controller_identifies_and_then_uses_the_result(description):
     assert reply.success, reply.message
     assert loop.step().state.mode == Mode.IDENTIFYING
     voltages = []
-    loop.run(30.0, until=lambda r: voltages.append(r.voltage_v) or
+    loop.run(40.0, until=lambda r: voltages.append(r.voltage_v) or
              r.state.mode != Mode.IDENTIFYING)
     state = loop.last.state
-    assert state.mode == Mode.IDLE and 'excitation done' in state.detail
+    assert state.mode == Mode.IDLE and 'identification: done' in state.detail
     assert max(abs(v) for v in voltages) <= 24.0 and min(voltages) < -20.0
     run = controller.identification
     assert run.done and run.aborted is None and run.samples > 3000
     fit = run.fit(controller.model)
-    assert fit.c1_m_per_v_s2.value == pytest.approx(unit.truth().c1_m_per_v_s2, rel=0.03)
-    model = fit.model(controller.model)
+    truth = unit.truth()
+    # the fingers end at a stop (the farther one from where the excitation ended), both
+    # stops read; the line is the unit's
+    assert loop.sim.truth.opening_m in (pytest.approx(description.stroke.min_opening_m),
+                                        pytest.approx(description.stroke.max_opening_m))
+    check = fit.potentiometer
+    assert check.complete, check.summary()
+    per_count, _, offset_m, _ = check.line()
+    assert per_count == pytest.approx(truth.potentiometer.metres_per_count, rel=1e-3)
+    assert offset_m == pytest.approx(truth.potentiometer.offset_m, abs=20e-6)
+    nominal_error = description.potentiometer.opening_m(check.closed.counts) \
+        - description.stroke.min_opening_m
+    assert abs(nominal_error) > 0.2e-3, 'unit 0 misreads its closed stop on the nominal line'
+    # read through the stops' line, c1 is the true one; the nominal line would make it 2 % off
+    assert fit.c1_m_per_v_s2.value == pytest.approx(truth.c1_m_per_v_s2, rel=0.01)
+    assert fit.c2_per_s.value == pytest.approx(truth.c2_per_s, rel=0.01)
+    model = fit.model(controller.model, description.potentiometer)
+    assert model.c1_m_per_v_s2 == pytest.approx(
+        fit.c1_m_per_v_s2.value * description.potentiometer.metres_per_count / per_count)
     assert controller.use_model(model).success
     assert controller.model is model and controller.supervisor.model is model
     assert controller.set_opening(0.05).success, 'it moves on the new model'

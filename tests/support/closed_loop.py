@@ -29,6 +29,7 @@ from gripper_control.controller import (
     measurement_from_sample,
 )
 from gripper_control.modes import Mode
+from gripper_description.description import GripperDescription
 from gripper_driver.calibration import Calibration, RateEstimator
 from gripper_estimation.beam import BeamSections
 
@@ -55,11 +56,14 @@ class ClosedLoop:
     def __init__(self, simulator, controller: GripperController | None = None, *,
                  sample_rate_hz: float = 500.0, record: bool = True,
                  delay_samples: int = 0, loss_probability: float = 0.0,
-                 loss_seed: int = 0, estimator=None) -> None:
+                 loss_seed: int = 0, estimator=None,
+                 description: GripperDescription | None = None) -> None:
         self.sim = simulator
         self.estimator = estimator
         self.contact = None             # the estimator's last result
-        description = simulator.description
+        # the suite's description (calibration, controller); by default the simulator's, a
+        # simulated unit's own is not the suite's (gripper_sim.units)
+        description = description or simulator.description
         self.controller = controller or GripperController(description)
         self.calibration = Calibration(description.potentiometer, description.bridge)
         self.rate = RateEstimator()
@@ -204,11 +208,14 @@ class ClosingMove:
 
 def closing_move(simulator, controller, distance_m: float, duration_s: float, *,
                  delay_samples: int = 0, loss_probability: float = 0.0,
-                 loss_seed: int = 0) -> ClosingMove:
+                 loss_seed: int = 0, description: GripperDescription | None = None
+                 ) -> ClosingMove:
     """Close by ``distance_m`` from where ``simulator`` starts (10 samples first, so the
-    controller has a state), for ``duration_s`` of simulated time."""
+    controller has a state), for ``duration_s`` of simulated time; the target is judged on
+    the simulator's true opening. ``description``: the suite's, for :class:`ClosedLoop`."""
     loop = ClosedLoop(simulator, controller, delay_samples=delay_samples,
-                      loss_probability=loss_probability, loss_seed=loss_seed)
+                      loss_probability=loss_probability, loss_seed=loss_seed,
+                      description=description)
     for _ in range(10):
         loop.step()
     target = simulator.truth.opening_m - distance_m
