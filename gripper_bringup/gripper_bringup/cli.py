@@ -64,8 +64,10 @@ def build_parser() -> argparse.ArgumentParser:
     commands.add_parser('stop', help='stop moving and hold')
     identify = commands.add_parser(
         'identify', help="identify this unit's c1, c2, friction and backlash from a short "
-        'excitation (fingers free, about 6 mm of travel from where they are)')
-    identify.add_argument('--out', help='params file to write with the identified c1, c2')
+        'excitation (fingers free, about 6 mm of travel from where they are), then check the '
+        "potentiometer at both end stops (drives fully closed and open; ~25 s)")
+    identify.add_argument('--out', help='params file to write: the identified c1, c2 and the '
+                          'potentiometer line checked at the end stops')
     identify.add_argument('--wait', type=finite_float, default=60.0,
                           help='longest wait for the result, s (default 60)')
     commands.add_parser('tare', help='zero the strain gauges when the evidence says the '

@@ -19,7 +19,7 @@ from __future__ import annotations
 import collections
 import enum
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from gripper_description.description import PotentiometerParams, StrokeParams
 
@@ -77,6 +77,14 @@ class PotentiometerCheck:
         # d/dc1 = x_span c0 / (c1 - c0)^2
         offset_sd = span_m / (c1 - c0) ** 2 * math.hypot(c1 * s0, c0 * s1)
         return per_count, per_count_sd, offset, offset_sd
+
+    def checked_line(self) -> PotentiometerParams:
+        """The description's potentiometer with the line through the stops (eq. 5.47), as
+        the params file of `gripper identify` gives it; ValueError unless both were read."""
+        if not self.complete:
+            raise ValueError(f'the potentiometer was not checked: {self.summary()}')
+        per_count, _, offset, _ = self.line()
+        return replace(self.nominal, metres_per_count=per_count, offset_m=offset)
 
     def nominal_error_m(self, stop: StopReading) -> float:
         """What the description's line reads at the stop, minus where the stop is."""

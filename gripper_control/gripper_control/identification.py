@@ -50,7 +50,7 @@ class ExcitationPlan:
     constant and the gain; the sweep shows where the model stops holding (Fig. 1: the gear
     backlash spoils the response above about 3 Hz)."""
 
-    step_voltages_v: tuple[float, ...] = (2.0, -2.0, 4.0, -4.0, 8.0, -8.0, 16.0, -16.0, 24.0, -24.0)
+    step_voltages_v: tuple[float, ...] = (2.0, -2.0, 4.0, -4.0, 8.0, -8.0, 24.0, -24.0)
     step_s: float = 0.6
     sweep_frequencies_hz: tuple[float, ...] = (1.0, 2.0, 4.0, 8.0)
     sweep_voltage_v: float = 24.0
@@ -154,6 +154,26 @@ class IdentifiedPlant:
         if line is not None and check is not None and check.complete:
             c1 *= line.metres_per_count / check.line()[0]
         return replace(nominal, c1_m_per_v_s2=c1, c2_per_s=self.c2_per_s.value)
+
+    def through(self, check: PotentiometerCheck | None) -> IdentifiedPlant:
+        """This fit, made on openings read through ``check.nominal`` (the description's
+        line), in the metres of the line the end stops gave. Eq. 5.47 is affine in the counts
+        and the model of :func:`simulate_openings` shift-invariant, so c1, the backlash, the
+        residual and the sweep's gains scale by the ratio of the slopes; c2 and the friction
+        voltage do not change."""
+        if check is None or not check.complete:
+            return replace(self, potentiometer=check)
+        scale = check.line()[0] / check.nominal.metres_per_count
+
+        def scaled(estimate: Estimate) -> Estimate:
+            return Estimate(estimate.value * scale, estimate.stddev * scale)
+        sweep = tuple(replace(point, gain_m_per_v=point.gain_m_per_v * scale,
+                              model_gain_m_per_v=point.model_gain_m_per_v * scale)
+                      for point in self.sweep)
+        return replace(self, c1_m_per_v_s2=scaled(self.c1_m_per_v_s2),
+                       backlash_m=scaled(self.backlash_m),
+                       residual_rms_m=self.residual_rms_m * scale, sweep=sweep,
+                       potentiometer=check)
 
 
 def simulate_openings(times_s, voltages_v, c1: float, c2: float, friction_v: float,
@@ -343,7 +363,6 @@ class IdentificationRun:
         self._stamps: list[float] = []
         self._openings: list[float] = []
         self._applied: list[float] = []
-        self._counts: list[int | None] = []
         self._latest: tuple[float, float, int | None, float] | None = None
         self.done = False
         self.aborted: str | None = None     # why it ended before the plan did
@@ -378,24 +397,29 @@ class IdentificationRun:
         self._stamps.append(stamp_s)
         self._openings.append(opening_m)
         self._applied.append(applied_v)
-        self._counts.append(counts)
 
     @property
     def samples(self) -> int:
         return len(self._stamps)
 
-    def fit(self, nominal: PlantModel, resolution_m: float = 6.9e-5) -> IdentifiedPlant:
-        """Fit the record (raises ValueError for a record too short or broken). With both
-        end stops read, the openings are the raw counts through the line the stops gave, so
-        that c1 and the backlash are in true metres, not in the description's line's."""
+    @property
+    def plan_done(self) -> bool:
+        """The plan's record is complete (the end stops may still be searched)."""
+        return self.end_stops is not None or self.done
+
+    @property
+    def check(self) -> PotentiometerCheck | None:
+        return self.end_stops.check if self.end_stops is not None else None
+
+    def fit_plan(self, nominal: PlantModel, resolution_m: float = 6.9e-5) -> IdentifiedPlant:
+        """Fit the plan's record as the driver read it (raises ValueError for a record too
+        short or broken): it may run while the end stops are searched."""
         offset = self._stamps[0] - self.start_s if self._stamps else 0.0
         windows = [(f, a - offset, b - offset) for f, a, b in self.plan.sweep_windows()]
-        check = self.end_stops.check if self.end_stops is not None else None
-        openings = self._openings
-        if check is not None and check.complete and None not in self._counts:
-            per_count, _, zero_m, _ = check.line()
-            openings = [zero_m + per_count * counts for counts in self._counts]
-            resolution_m = per_count
-        plant = fit_plant(self._stamps[:-1], self._applied[1:], openings[:-1], nominal,
-                          resolution_m, windows)
-        return replace(plant, potentiometer=check)
+        return fit_plant(self._stamps[:-1], self._applied[1:], self._openings[:-1], nominal,
+                         resolution_m, windows)
+
+    def fit(self, nominal: PlantModel, resolution_m: float = 6.9e-5) -> IdentifiedPlant:
+        """:meth:`fit_plan`, then with both end stops read in true metres (c1 and the
+        backlash), not in the description's line's (:meth:`IdentifiedPlant.through`)."""
+        return self.fit_plan(nominal, resolution_m).through(self.check)

@@ -3,8 +3,10 @@
 ``identify`` (std_srvs/Trigger) starts the excitation through the core
 (:meth:`GripperController.identify`) and answers at once, accepted or refused with the reason
 (``"<code>: <text>"``). Progress shows on ``state`` (mode IDENTIFYING). When the excitation
-ends, the fit (gripper_control.identification, about 0.3 s) runs in a worker thread, so that
-the control loop keeps its rate. Its result goes out on ``identified_plant``
+plan ends, its fit (gripper_control.identification, about 1 s) runs in a worker thread while
+the end stops are searched, so that the control loop keeps its rate; once both are done the
+fit is put in the stops' line (IdentifiedPlant.through). The result goes out on
+``identified_plant``
 (gripper_msgs/IdentifiedPlant, reliable, transient local, so the last one waits for late
 subscribers). If ``identification_apply`` is set (the default), it is also put to work
 (:meth:`GripperController.use_model`) while the controller is still IDLE. A stopped
@@ -92,21 +94,21 @@ class IdentificationEndpoint:
 
     def _poll(self) -> None:
         run = self._run
-        if run is None or not run.done:
+        if run is None:
             return
         core = self.node.core
         if run.aborted is not None:
-            self._run = None
+            self._run, self._fitting = None, None
             self._publish(self._message(False, f'excitation stopped: {run.aborted}', run))
             return
-        if self._fitting is None:
-            self._fitting = self._worker.submit(run.fit, core.model)
-            return
-        if not self._fitting.done():
+        if self._fitting is None and run.plan_done:
+            # the plan's fit runs while the end stops are searched
+            self._fitting = self._worker.submit(run.fit_plan, core.model)
+        if not run.done or self._fitting is None or not self._fitting.done():
             return
         future, self._fitting, self._run = self._fitting, None, None
         try:
-            fit = future.result()
+            fit = future.result().through(run.check)
         except ValueError as error:
             self._publish(self._message(False, f'fit refused: {error}', run))
             return
@@ -124,6 +126,9 @@ class IdentificationEndpoint:
             reply = core.use_model(fit.model(core.model, core.description.potentiometer))
             message.applied = reply.success
             message.message = f'identified; {reply.message}'
+            if reply.success and message.potentiometer_checked:
+                message.message += (' (c1 per metre of the description\'s potentiometer line '
+                                    'until the checked line is loaded)')
         elif self.apply:
             message.message = (f'identified; not applied: the controller is '
                                f'{core.supervisor.mode.name} (identify again from IDLE)')

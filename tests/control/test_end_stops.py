@@ -124,15 +124,18 @@ def test_a_stop_never_met_and_missing_counts_are_reported(description):
     check = search.check
     assert not check.complete and 'raw counts' in check.open.note
     assert all(math.isnan(v) for v in check.line())
+    with pytest.raises(ValueError, match='not checked'):
+        check.checked_line()
 
 
 def test_the_line_through_two_stops_is_exact(description):
     stroke, line = description.stroke, description.potentiometer
     closed = StopReading(stroke.min_opening_m, 10.0, 0.05)
     opened = StopReading(stroke.max_opening_m, 1010.0, 0.05)
-    per_count, _, offset_m, _ = PotentiometerCheck(closed, opened, line).line()
-    assert offset_m + per_count * 10.0 == pytest.approx(stroke.min_opening_m, abs=1e-12)
-    assert offset_m + per_count * 1010.0 == pytest.approx(stroke.max_opening_m, abs=1e-12)
+    checked = PotentiometerCheck(closed, opened, line).checked_line()
+    assert checked.opening_m(10.0) == pytest.approx(stroke.min_opening_m, abs=1e-12)
+    assert checked.opening_m(1010.0) == pytest.approx(stroke.max_opening_m, abs=1e-12)
+    assert checked.counts_max == line.counts_max
 
 
 # The sweep (report Fig. 1) ----------------------------------------------------------------

@@ -12,6 +12,7 @@ import math
 import numpy as np
 import pytest
 
+from gripper_control.end_stops import PotentiometerCheck, StopReading
 from gripper_control.identification import ExcitationPlan, fit_plant, simulate_openings
 from gripper_control.time_optimal import PlantModel
 from gripper_driver.calibration import Calibration
@@ -24,14 +25,14 @@ PERIOD_S = 0.002
 
 
 def record(unit: PlantUnit, description, seed: int, plan: ExcitationPlan | None = None,
-           ideal_sensors: bool = False):
+           ideal_sensors: bool = False, line=None):
     """Run the plan open loop on the unit from 4 cm: (stamps, voltages, openings). The
-    openings are read through the unit's own potentiometer line, as after the end stops'
-    check (tests/control/test_end_stops.py; the controller test below reads the nominal)."""
+    openings are read through ``line``, by default the unit's own potentiometer line, as
+    after the end stops' check (tests/control/test_end_stops.py)."""
     plan = plan or ExcitationPlan()
     scenario = dataclasses.replace(load_scenario('none'), initial_opening_m=0.04)
     sim = Simulator(unit.description, scenario, seed=seed, plant_config=unit.plant)
-    calibration = Calibration(unit.description.potentiometer, description.bridge)
+    calibration = Calibration(line or unit.description.potentiometer, description.bridge)
     for _ in range(25):
         sim.advance(0.0, PERIOD_S)
     start_s = sim.time_s
@@ -183,6 +184,35 @@ def test_the_controller_identifies_and_then_uses_the_result(description):
     assert controller.use_model(model).success
     assert controller.model is model and controller.supervisor.model is model
     assert controller.set_opening(0.05).success, 'it moves on the new model'
+
+
+def test_a_fit_on_the_nominal_line_converts_to_the_stops_line(description):
+    """IdentifiedPlant.through: fitting what the nominal line read, then rescaling by the
+    slopes' ratio, is fitting what the stops' line reads (eq. 5.47 is affine in the counts)."""
+    unit = PlantUnit.draw(description, 2)
+    true_line, nominal_line = unit.truth().potentiometer, description.potentiometer
+    nominal = PlantModel.from_description(description)
+    windows = ExcitationPlan().sweep_windows()
+    stamps, voltages, read_nominal = record(unit, description, 2, line=nominal_line)
+    _, _, read_true = record(unit, description, 2)
+    stroke = description.stroke
+    stops = [StopReading(x, true_line.counts(x), 0.05) for x in (stroke.min_opening_m,
+                                                                  stroke.max_opening_m)]
+    check = PotentiometerCheck(*stops, nominal_line)
+    converted = fit_plant(stamps[:-1], voltages[:-1], read_nominal[:-1], nominal,
+                          nominal_line.metres_per_count, windows).through(check)
+    direct = fit_plant(stamps[:-1], voltages[:-1], read_true[:-1], nominal,
+                       true_line.metres_per_count, windows)
+    assert converted.potentiometer is check
+    for name in ('c1_m_per_v_s2', 'c2_per_s', 'friction_voltage_v', 'backlash_m'):
+        assert getattr(converted, name).value == pytest.approx(
+            getattr(direct, name).value, rel=2e-3), name
+    assert converted.sweep[0].gain_m_per_v == pytest.approx(direct.sweep[0].gain_m_per_v,
+                                                            rel=1e-6)
+    scale = true_line.metres_per_count / nominal_line.metres_per_count
+    assert abs(scale - 1.0) > 0.01, 'unit 2 has a line to convert to'
+    unconverted = converted.through(None)
+    assert unconverted.c1_m_per_v_s2 == converted.c1_m_per_v_s2
 
 
 @pytest.mark.parametrize('case', ['holding', 'in_contact', 'stroke_low', 'stroke_high',

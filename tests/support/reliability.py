@@ -43,15 +43,17 @@ START_M = 0.036        # where each fault test starts: 6 mm clear of the 3 cm ob
 
 def start_serial_suite(ros, launch, device: VirtualDevice, *driver_params: str,
                        namespace: str = '', estimator: bool = True,
-                       controller: bool = True) -> dict:
-    """Driver (serial, on ``device``), estimator and controller, launched together; wait for
-    the driver's samples and the others' services."""
+                       controller: bool = True, params_file: str | None = None) -> dict:
+    """Driver (serial, on ``device``), estimator and controller, launched together (each
+    given ``params_file``); wait for the driver's samples and the others' services."""
     startings = {'driver': launch_serial_driver(ros, launch, device, *driver_params,
-                                                namespace=namespace)}
+                                                namespace=namespace, params_file=params_file)}
     if estimator:
-        startings['estimator'] = launch_estimator(ros, launch, namespace)
+        startings['estimator'] = launch_estimator(ros, launch, namespace,
+                                                  params_file=params_file)
     if controller:
-        startings['controller'] = launch_controller(ros, launch, namespace)
+        startings['controller'] = launch_controller(ros, launch, namespace,
+                                                    params_file=params_file)
     return ready_all(startings)
 
 
@@ -68,9 +70,11 @@ def watched_serial_suite(ros, launch, safety_monitor, *device_args: str):
 
 
 def launch_serial_driver(ros, launch, device: VirtualDevice, *driver_params: str,
-                         namespace: str = '', label: str = 'driver') -> Starting:
+                         namespace: str = '', label: str = 'driver',
+                         params_file: str | None = None) -> Starting:
     return launch_driver(ros, launch, *SERIAL_DRIVER_PARAMS, f'serial.port:={device.link}',
-                         *driver_params, namespace=namespace, label=label)
+                         *driver_params, namespace=namespace, label=label,
+                         params_file=params_file)
 
 
 class DiagnosticsWatch:

@@ -39,20 +39,23 @@ def ready_all(startings: dict[str, Starting]) -> dict[str, ManagedProcess]:
     return {name: starting.started() for name, starting in startings.items()}
 
 
-def ros_args(namespace: str = '', params=()) -> list[str]:
-    """A node's command line: ``--ros-args``, the namespace remap, ``-p`` per ``name:=value``."""
+def ros_args(namespace: str = '', params=(), params_file: str | None = None) -> list[str]:
+    """A node's command line: ``--ros-args``, the namespace remap, the params file (as
+    ``gripper up --params`` gives it), ``-p`` per ``name:=value``."""
     args = ['--ros-args']
     if namespace:
         args += ['-r', f'__ns:={namespace}']
+    if params_file:
+        args += ['--params-file', str(params_file)]
     for param in params:
         args += ['-p', param]
     return args
 
 
-def launch_driver(ros, launch, *params: str, namespace: str = '',
-                  label: str = 'driver') -> Starting:
+def launch_driver(ros, launch, *params: str, namespace: str = '', label: str = 'driver',
+                  params_file: str | None = None) -> Starting:
     """Launch ``driver`` with ``name:=value`` parameters; ready once it publishes sensors."""
-    process = launch('driver', *ros_args(namespace, params), label=label)
+    process = launch('driver', *ros_args(namespace, params, params_file), label=label)
     prefix = namespace.rstrip('/') if namespace else ''
 
     def ready() -> None:
@@ -98,9 +101,10 @@ def wait_publishing(ros, process, message_type, topic: str, timeout_s: float = 3
         ros.drop(probe.subscription)
 
 
-def launch_estimator(ros, launch, namespace: str = '', label: str = 'estimator') -> Starting:
+def launch_estimator(ros, launch, namespace: str = '', label: str = 'estimator',
+                     params_file: str | None = None) -> Starting:
     """Launch ``estimator``; ready once it serves ``tare``."""
-    process = launch('estimator', *ros_args(namespace), label=label)
+    process = launch('estimator', *ros_args(namespace, (), params_file), label=label)
     return Starting(process, lambda: ros.wait_ready(
         process, services=[f'{namespace.rstrip("/")}/tare']))
 
@@ -110,10 +114,10 @@ def start_estimator(ros, launch, namespace: str = '', label: str = 'estimator'):
 
 
 def launch_controller(ros, launch, namespace: str = '', label: str = 'controller',
-                      params: tuple[str, ...] = ()) -> Starting:
+                      params: tuple[str, ...] = (), params_file: str | None = None) -> Starting:
     """Launch ``controller`` with ``name:=value`` ``params``; ready once it serves its
     requests and publishes ``state``."""
-    process = launch('controller', *ros_args(namespace, params), label=label)
+    process = launch('controller', *ros_args(namespace, params, params_file), label=label)
     prefix = namespace.rstrip('/')
 
     def ready() -> None:

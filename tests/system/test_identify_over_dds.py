@@ -3,7 +3,9 @@
 virtual_device runs plant unit 3 of gripper_sim.units (its own c1, c2, friction and backlash,
 fingers free at 4 cm) behind the pty, with the serial driver, the estimator and the controller as
 processes on the description's nominal constants. `gripper identify --out FILE` runs the
-excitation, prints the fit and writes the params file. The test alone knows the unit's truth.
+excitation and the end-stop check, prints the fit and writes the params file; the suite started
+again with that file reads this unit's openings through its checked potentiometer line. The
+test alone knows the unit's truth.
 """
 from __future__ import annotations
 
@@ -11,23 +13,39 @@ import re
 import subprocess
 
 import pytest
+from rcl_interfaces.srv import GetParameters
 
 from gripper_description.description import GripperDescription
-from gripper_msgs.msg import GripperState
+from gripper_msgs.msg import GripperState, SensorReadings
 from gripper_sim.units import PlantUnit
 from support.processes import executable
-from support.reliability import watched_serial_suite
+from support.reliability import Gripper, start_serial_suite, watched_serial_suite
 
 pytestmark = pytest.mark.system
 
 UNIT = 3
+STILL_OPENING_ERROR_M = 1e-4   # a checked line reads a count's 70 um, the nominal one 0.65 mm off
+
+
+def _value(text: str, name: str) -> float:
+    return float(re.search(rf'{re.escape(name)}: (\S+)', text).group(1))
+
+
+def _reading_error_m(ros, device) -> float:
+    """The driver's opening minus the device's true one, fingers still (a fresh sample)."""
+    sensors = ros.subscribe(SensorReadings, '/sensors', maxlen=20)
+    try:
+        sample = sensors.wait_for(lambda m: True, 5.0, 'a sensor sample')
+        return sample.opening - device.status()['opening_m']
+    finally:
+        ros.drop(sensors.subscription)
 
 
 def test_identify_finds_the_units_constants_and_writes_them(ros, launch, safety_monitor,
                                                            tmp_path):
-    _, _, gripper = watched_serial_suite(ros, launch, safety_monitor, '--scenario', 'none',
-                                         '--initial-opening', '0.04', '--plant-unit',
-                                         str(UNIT))
+    device, processes, gripper = watched_serial_suite(
+        ros, launch, safety_monitor, '--scenario', 'none', '--initial-opening', '0.04',
+        '--plant-unit', str(UNIT))
     out = tmp_path / 'unit.yaml'
     result = subprocess.run([executable('gripper'), '--namespace', '/', 'identify', '--out',
                              str(out)], capture_output=True, text=True, timeout=90)
@@ -35,10 +53,16 @@ def test_identify_finds_the_units_constants_and_writes_them(ros, launch, safety_
     assert 'applied: yes' in result.stdout, result.stdout
     truth = PlantUnit.draw(GripperDescription.default(), UNIT).truth()
     text = out.read_text()
-    c1 = float(re.search(r'plant\.c1_m_per_v_s2: (\S+)', text).group(1))
-    c2 = float(re.search(r'plant\.c2_per_s: (\S+)', text).group(1))
+    c1, c2 = _value(text, 'plant.c1_m_per_v_s2'), _value(text, 'plant.c2_per_s')
     assert c1 == pytest.approx(truth.c1_m_per_v_s2, rel=0.03), result.stdout
     assert c2 == pytest.approx(truth.c2_per_s, rel=0.03), result.stdout
+    assert 'closed stop reads' in result.stdout and 'open stop reads' in result.stdout, \
+        result.stdout
+    assert 'sweep' in result.stdout, result.stdout
+    metres_per_count = _value(text, 'potentiometer.metres_per_count')
+    offset_m = _value(text, 'potentiometer.offset_m')
+    assert metres_per_count == pytest.approx(truth.potentiometer.metres_per_count, rel=2e-3)
+    assert offset_m == pytest.approx(truth.potentiometer.offset_m, abs=5e-5)
     gripper.wait_mode(GripperState.IDLE, timeout_s=5.0)
     assert gripper.set_opening(0.07).success
     gripper.state.wait_for(lambda m: m.at_target and abs(m.opening - 0.07) < 5e-4, 20.0,
@@ -47,3 +71,16 @@ def test_identify_finds_the_units_constants_and_writes_them(ros, launch, safety_
                              capture_output=True, text=True, timeout=30)
     # 7 cm: the excitation's 6 mm of opening would run into the 7.44 cm end stop
     assert refused.returncode == 1 and 'too_little_stroke' in refused.stderr, refused.stderr
+
+    # the same unit, the suite started again on the params file
+    nominal_error_m = _reading_error_m(ros, device)
+    assert abs(nominal_error_m) > 3 * STILL_OPENING_ERROR_M, nominal_error_m
+    for process in processes.values():
+        assert process.stop() == 0, process.log()[-2000:]
+    start_serial_suite(ros, launch, device, params_file=str(out))
+    Gripper(ros).wait_idle_with_data()
+    reply = ros.call(GetParameters, '/gripper_controller/get_parameters', GetParameters.Request(
+        names=['plant.c1_m_per_v_s2', 'potentiometer.metres_per_count']))
+    assert [v.double_value for v in reply.values] == pytest.approx([c1, metres_per_count])
+    checked_error_m = _reading_error_m(ros, device)
+    assert abs(checked_error_m) < STILL_OPENING_ERROR_M, (nominal_error_m, checked_error_m)
