@@ -44,10 +44,10 @@ class ExcitationPlan:
     Fig. 1: ``sweep_cycles`` periods of +/-``sweep_voltage_v`` at each of
     ``sweep_frequencies_hz``; the response at each is read after ``sweep_settle_s`` (two
     mechanical time constants, 1 / c2 = 91 ms) of it, when the last frequency's transient has
-    died out. The default steps alternate the sign at 2, 4, 8, 16 and 24 V, so
-    that the fingers swing out and back by at most ``travel_m()`` from the start. The small
-    steps weigh the friction (their speed is the most affected by it), the large ones the time
-    constant and the gain; the sweep shows where the model stops holding (Fig. 1: the gear
+    died out. The default steps alternate the sign at 2, 4, 8 and 24 V, so that the fingers
+    swing out and back by at most ``travel_m()`` from the start. The small steps weigh the
+    friction (their speed is the most affected by it), the large ones and the sweep the time
+    constant and the gain; the sweep also shows where the model stops holding (Fig. 1: the gear
     backlash spoils the response above about 3 Hz)."""
 
     step_voltages_v: tuple[float, ...] = (2.0, -2.0, 4.0, -4.0, 8.0, -8.0, 24.0, -24.0)
