@@ -106,7 +106,7 @@ class ExcitationPlan:
         for voltage, duration in self.segments():
             position += model.free_speed_m_per_s(voltage) * duration
             low, high = min(low, position), max(high, position)
-        return -low, high
+        return max(0.0, -low), high
 
 
 @dataclass(frozen=True)
