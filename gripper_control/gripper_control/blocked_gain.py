@@ -1,0 +1,159 @@
+"""Identify the blocked force per volt (eq. 2.15 at s = 0) on a rigid object.
+
+ROS-free. The force feed-forward's gain G_b = mu rho K k_i / R_a (18.07 N/V, SPEC §5) is what
+a motion with the fingers free cannot give: it fixes only c1 = G_b / M (eq. 2.16). With the
+fingers on a bolted object the screw is self-locking, so under a closing voltage u the held
+force rises until the motor force balances it and the friction, and then stays:
+
+    F = G_b (|u| - U_c)              (blocked: v = 0, i = u / R_a; U_c the Coulomb friction)
+
+:class:`BlockedGainRun` creeps onto the object just above the friction voltage, waits for
+the force to settle, then ramps the closing voltage slowly (:class:`BlockedGainPlan`) and
+records the force against it; :meth:`BlockedGainRun.fit` regresses the one on the other: G_b
+is the slope, U_c the intercept over the slope (a cross-check of the free fit's friction
+voltage). Why a ramp, not steps: on a stiff object the blocked fingers are underdamped
+(sqrt(k_e / M) = 15 rad/s on 1e6 N/m against c2 / 2 = 5.5 /s), and the self-locking screw
+keeps each step's overshoot, so settled step forces lie above the line. A slow ramp excites
+no oscillation; the fingers' creep under it costs a constant voltage (c2 v / c1 with
+v = G_b r / k_e, 0.05 V at 1 V/s), which moves the intercept, not the slope. The contact's
+impact is locked in too (about v sqrt(k_e M), 7 N at the creep's 0.1 mm/s): the ramp's
+samples count once the force has risen ``fit_from_rise_n`` above the force held before it.
+The force is the one the controller regulates (the gauges' holding force, averaged over
+``mean_samples`` for the contact test), so G_b is in the regulator's own newtons.
+"""
+from __future__ import annotations
+
+import collections
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gripper_control.identification import Estimate
+
+
+@dataclass(frozen=True)
+class BlockedGainPlan:
+    """The creep onto the object, the ramp, and the force that ends the run (V magnitudes,
+    closing)."""
+
+    approach_voltage_v: float = 0.9
+    ramp_end_v: float = 2.2
+    ramp_rate_v_per_s: float = 0.5
+    contact_force_n: float = 1.0        # on the mean of ``mean_samples`` (gauge noise)
+    mean_samples: int = 25
+    max_approach_s: float = 10.0
+    settle_s: float = 0.5               # at the creep voltage after contact
+    fit_from_rise_n: float = 2.0
+    min_samples: int = 50
+    max_force_n: float = 40.0
+
+    @classmethod
+    def above_friction(cls, friction_voltage_v: float, approach_margin_v: float = 0.3,
+                       end_margin_v: float = 1.6) -> BlockedGainPlan:
+        """The creep and the ramp's end that far above the friction voltage (from the free
+        identification): on the description's 18.07 N/V, about 5 N and 29 N."""
+        if not (math.isfinite(friction_voltage_v) and friction_voltage_v >= 0.0):
+            raise ValueError(f'friction voltage must be finite and >= 0, got '
+                             f'{friction_voltage_v}')
+        return cls(approach_voltage_v=friction_voltage_v + approach_margin_v,
+                   ramp_end_v=friction_voltage_v + end_margin_v)
+
+    def __post_init__(self) -> None:
+        values = (self.approach_voltage_v, self.ramp_end_v, self.ramp_rate_v_per_s)
+        if not all(math.isfinite(v) and v > 0.0 for v in values) or \
+                self.ramp_end_v <= self.approach_voltage_v:
+            raise ValueError(f'creep {self.approach_voltage_v} V, ramp end {self.ramp_end_v} '
+                             f'V, rate {self.ramp_rate_v_per_s} V/s: finite, > 0, the end '
+                             'above the creep')
+
+
+@dataclass(frozen=True)
+class BlockedGain:
+    """The fit of :meth:`BlockedGainRun.fit`. The standard deviations take the residuals as
+    independent; the gauges' noise is, the ramp's small ripples are not (a lower bound)."""
+
+    gain_n_per_v: Estimate
+    friction_voltage_v: Estimate      # with the ramp's creep voltage (module docstring)
+    residual_rms_n: float
+    samples: int
+
+
+@dataclass
+class BlockedGainRun:
+    """Per sample, the closing voltage (negative); None once the ramp ended or the run did
+    (:attr:`aborted` says why)."""
+
+    plan: BlockedGainPlan
+    aborted: str | None = None
+    finished: bool = False
+    voltages_v: list[float] = field(default_factory=list)
+    forces_n: list[float] = field(default_factory=list)
+    _start_s: float | None = None
+    _touched_s: float | None = None
+    _held_n: float | None = None        # the force when the ramp began
+    _recent_n: collections.deque = field(default_factory=collections.deque)
+    _last_v: float = 0.0                # the voltage held up to this sample
+
+    @property
+    def done(self) -> bool:
+        return self.aborted is not None or self.finished
+
+    def voltage(self, stamp_s: float, force_n: float) -> float | None:
+        """The voltage until the next sample, from this sample's holding force."""
+        if self.done:
+            return None
+        plan = self.plan
+        if not math.isfinite(force_n) or force_n > plan.max_force_n:
+            self.aborted = f'the holding force reads {force_n:.1f} N (limit {plan.max_force_n:g})'
+            return None
+        if self._start_s is None:
+            self._start_s = stamp_s
+        self._recent_n.append(force_n)
+        if len(self._recent_n) > plan.mean_samples:
+            self._recent_n.popleft()
+        mean_n = math.fsum(self._recent_n) / len(self._recent_n)
+        if self._touched_s is None:
+            if len(self._recent_n) == plan.mean_samples and mean_n >= plan.contact_force_n:
+                self._touched_s = stamp_s
+            elif stamp_s - self._start_s > plan.max_approach_s:
+                self.aborted = (f'no contact within {plan.max_approach_s:g} s at '
+                                f'{plan.approach_voltage_v:.2f} V')
+                return None
+            return -plan.approach_voltage_v
+        ramp_s = stamp_s - self._touched_s - plan.settle_s
+        if ramp_s < 0.0:
+            return -plan.approach_voltage_v
+        if self._held_n is None:
+            self._held_n = mean_n
+        voltage = plan.approach_voltage_v + plan.ramp_rate_v_per_s * ramp_s
+        if voltage > plan.ramp_end_v:
+            self.finished = True
+            return None
+        if force_n > self._held_n + plan.fit_from_rise_n:
+            # the force of this sample answers the voltage held up to it
+            self.voltages_v.append(self._last_v)
+            self.forces_n.append(force_n)
+        self._last_v = voltage
+        return -voltage
+
+    def fit(self) -> BlockedGain:
+        """F = G_b u - G_b U_c by least squares over the ramp's samples (module docstring);
+        ValueError unless the ramp finished with ``min_samples`` of them."""
+        if not self.finished:
+            raise ValueError(f'the blocked run did not finish: {self.aborted or "running"}')
+        if len(self.forces_n) < self.plan.min_samples:
+            raise ValueError(f'{len(self.forces_n)} ramp samples above the held force '
+                             f'(needs {self.plan.min_samples}): the ramp did not raise it')
+        u, force = np.asarray(self.voltages_v), np.asarray(self.forces_n)
+        design = np.column_stack([u, np.ones_like(u)])
+        (slope, intercept), *_ = np.linalg.lstsq(design, force, rcond=None)
+        residual = force - design @ np.array([slope, intercept])
+        sigma2 = float(residual @ residual) / max(u.size - 2, 1)
+        covariance = sigma2 * np.linalg.inv(design.T @ design)
+        # U_c = -b / a: first-order propagation with the covariance of (a, b)
+        grad = np.array([intercept / slope ** 2, -1.0 / slope])
+        return BlockedGain(Estimate(float(slope), math.sqrt(covariance[0, 0])),
+                           Estimate(float(-intercept / slope),
+                                    math.sqrt(float(grad @ covariance @ grad))),
+                           float(math.sqrt(np.mean(residual ** 2))), int(u.size))

@@ -1,0 +1,102 @@
+"""The blocked force per volt (gripper_control.blocked_gain) on simulated motors it is not told.
+
+The simulator runs a description whose motor torque constant differs from the suite's (so its
+blocked force per volt, eq. 2.15 at s = 0, does) and its own Coulomb friction; the run reads
+the holding force as the controller does: the gauges through the driver's calibration and
+eq. 4.45 on the suite's description.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+
+from gripper_control.blocked_gain import BlockedGainPlan, BlockedGainRun
+from gripper_control.controller import holding_force_n, measurement_from_sample
+from gripper_driver.calibration import Calibration
+from gripper_estimation.beam import BeamSections
+from gripper_sim.plant import PlantConfig
+from gripper_sim.scenario import load_scenario
+from gripper_sim.simulator import Simulator
+
+PERIOD_S = 0.002
+
+
+def unit_with_torque(description, scale: float):
+    motor = dataclasses.replace(description.motor, torque_constant_nm_per_a=description.motor
+                                .torque_constant_nm_per_a * scale)
+    return dataclasses.replace(description, motor=motor)
+
+
+def run_on(description, unit, friction_n: float, run: BlockedGainRun, *,
+           scenario: str = 'centred', start_m: float = 0.0301, seed: int = 1):
+    """Drive the simulated unit with the run's voltages until it ends; the voltages."""
+    sim = Simulator(unit, dataclasses.replace(load_scenario(scenario),
+                                              initial_opening_m=start_m),
+                    seed=seed, plant_config=PlantConfig(coulomb_friction_n=friction_n))
+    calibration = Calibration(description.potentiometer, description.bridge)
+    sections = BeamSections.from_params(description.beam)
+    voltages = []
+    while sim.time_s < 30.0:
+        measurement = measurement_from_sample(calibration.apply(sim.sample()), sections)
+        voltage = run.voltage(measurement.stamp_s, holding_force_n(measurement.finger_forces_n))
+        if voltage is None:
+            return voltages
+        voltages.append(voltage)
+        sim.advance(voltage, PERIOD_S)
+    raise AssertionError('the run did not end')
+
+
+@pytest.mark.parametrize('scale, friction_n', [(1.0, 10.0), (1.15, 5.0), (0.85, 20.0)])
+def test_the_ramp_gives_the_motors_blocked_gain(description, scale, friction_n):
+    unit = unit_with_torque(description, scale)
+    true_gain = unit.blocked_force_n_per_v
+    true_friction_v = friction_n / true_gain
+    # the free identification's friction voltage starts the plan (here the truth, 10 % off)
+    run = BlockedGainRun(BlockedGainPlan.above_friction(1.1 * true_friction_v))
+    voltages = run_on(description, unit, friction_n, run)
+    fit = run.fit()
+    assert fit.gain_n_per_v.value == pytest.approx(true_gain, rel=0.03)
+    if scale != 1.0:
+        assert abs(fit.gain_n_per_v.value / description.blocked_force_n_per_v - 1.0) > 0.1
+    # the intercept carries the creep's voltage too (module docstring): a little above
+    assert 0.0 <= fit.friction_voltage_v.value - true_friction_v < 0.15
+    assert fit.samples >= run.plan.min_samples and fit.residual_rms_n < 0.5
+    assert all(v < 0.0 for v in voltages), 'closing only'
+    assert max(abs(v) for v in voltages) <= run.plan.ramp_end_v
+
+
+def test_no_object_no_contact(description):
+    run = BlockedGainRun(BlockedGainPlan(max_approach_s=1.0))
+    run_on(description, description, 10.0, run, scenario='none', start_m=0.04)
+    assert 'no contact' in run.aborted
+    with pytest.raises(ValueError, match='did not finish'):
+        run.fit()
+
+
+def test_the_force_limit_ends_the_ramp(description):
+    run = BlockedGainRun(BlockedGainPlan(ramp_end_v=5.0, max_force_n=15.0))
+    run_on(description, description, 10.0, run)
+    assert 'limit 15' in run.aborted
+    with pytest.raises(ValueError):
+        run.fit()
+
+
+@pytest.mark.parametrize('friction_v', [math.nan, math.inf, -0.1])
+def test_a_bad_friction_voltage_is_refused(friction_v):
+    with pytest.raises(ValueError, match='friction voltage'):
+        BlockedGainPlan.above_friction(friction_v)
+
+
+@pytest.mark.parametrize('fields', [{'approach_voltage_v': math.nan},
+                                    {'ramp_end_v': 0.5},
+                                    {'ramp_rate_v_per_s': 0.0}])
+def test_a_bad_plan_is_refused(fields):
+    with pytest.raises(ValueError, match='ramp end'):
+        BlockedGainPlan(**fields)
+
+
+def test_the_runs_first_sample_with_a_nan_force_ends_it():
+    run = BlockedGainRun(BlockedGainPlan())
+    assert run.voltage(0.0, math.nan) is None and run.done and 'nan' in run.aborted
