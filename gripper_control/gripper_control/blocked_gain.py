@@ -92,8 +92,11 @@ class BlockedGainRun:
     _start_s: float | None = None
     _touched_s: float | None = None
     _held_n: float | None = None        # the force when the ramp began
-    _recent_n: collections.deque = field(default_factory=collections.deque)
+    _recent_n: collections.deque = field(init=False)   # the last ``mean_samples`` forces
     _last_v: float = 0.0                # the voltage held up to this sample
+
+    def __post_init__(self) -> None:
+        self._recent_n = collections.deque(maxlen=self.plan.mean_samples)
 
     @property
     def done(self) -> bool:
@@ -110,8 +113,6 @@ class BlockedGainRun:
         if self._start_s is None:
             self._start_s = stamp_s
         self._recent_n.append(force_n)
-        if len(self._recent_n) > plan.mean_samples:
-            self._recent_n.popleft()
         mean_n = math.fsum(self._recent_n) / len(self._recent_n)
         if self._touched_s is None:
             if len(self._recent_n) == plan.mean_samples and mean_n >= plan.contact_force_n:

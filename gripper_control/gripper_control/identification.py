@@ -3,7 +3,8 @@
 ROS-free. The time-optimal law, the braking point and the force feed-forward rest on c1 and c2
 of eq. 2.16 (SPEC §3), which the report took from its Table 1 and checked offline (Fig. 1).
 A real unit differs. With the fingers free, :class:`ExcitationPlan` applies voltage steps of
-both signs and five sizes around where the fingers stand, and :func:`fit_plant` fits the
+both signs and four sizes around where the fingers stand, then a square-wave sweep (Fig. 1),
+and :func:`fit_plant` fits the
 model that the positioner uses to the potentiometer's record of that motion:
 
     motor side:  v' = -c2 v + c1 (u - U_c sgn v)      (eq. 2.16 with Coulomb friction)
@@ -26,9 +27,12 @@ residual.
 """
 from __future__ import annotations
 
+import bisect
+import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from functools import cached_property
 
 import numpy as np
 from scipy.optimize import least_squares, minimize
@@ -57,13 +61,22 @@ class ExcitationPlan:
     sweep_cycles: tuple[int, ...] = (2, 2, 3, 4)
     sweep_settle_s: float = 0.2
 
-    def segments(self) -> list[tuple[float, float]]:
+    def segments(self) -> tuple[tuple[float, float], ...]:
         """(voltage V, duration s) of each piece of the plan, in order."""
+        return self._pieces
+
+    @cached_property
+    def _pieces(self) -> tuple[tuple[float, float], ...]:
         pieces = [(voltage, self.step_s) for voltage in self.step_voltages_v]
         for frequency, cycles in zip(self.sweep_frequencies_hz, self.sweep_cycles, strict=True):
             half = 0.5 / frequency
             pieces += [(self.sweep_voltage_v, half), (-self.sweep_voltage_v, half)] * cycles
-        return pieces
+        return tuple(pieces)
+
+    @cached_property
+    def _piece_ends_s(self) -> tuple[float, ...]:
+        """When each piece ends, from the plan's start (the voltage is looked up per sample)."""
+        return tuple(itertools.accumulate(duration for _, duration in self._pieces))
 
     def sweep_windows(self) -> list[tuple[float, float, float]]:
         """(frequency Hz, start s, end s) of each frequency of the sweep, from the plan's
@@ -78,32 +91,24 @@ class ExcitationPlan:
 
     def voltage_at(self, time_s: float) -> float | None:
         """The voltage at ``time_s`` from the start; None once the plan is over."""
-        elapsed = 0.0
-        for voltage, duration in self.segments():
-            elapsed += duration
-            if time_s < elapsed:
-                return voltage
-        return None
+        index = self.piece_at(time_s)
+        return self._pieces[index][0] if index < len(self._pieces) else None
 
     def piece_at(self, time_s: float) -> int:
-        """Which piece (0-based) of :meth:`segments` ``time_s`` falls in."""
-        elapsed = 0.0
-        for index, (_, duration) in enumerate(self.segments()):
-            elapsed += duration
-            if time_s < elapsed:
-                return index
-        return len(self.segments())
+        """Which piece (0-based) of :meth:`segments` ``time_s`` falls in; their number once
+        the plan is over."""
+        return bisect.bisect_right(self._piece_ends_s, time_s)
 
     @property
     def duration_s(self) -> float:
-        return math.fsum(duration for _, duration in self.segments())
+        return math.fsum(duration for _, duration in self._pieces)
 
     def travel_m(self, model: PlantModel) -> tuple[float, float]:
         """How far (closing, opening) the fingers may go from the start under the plan, on
         ``model`` at steady speed (an upper bound: steps start from the previous speed's
         opposite sign)."""
         position, low, high = 0.0, 0.0, 0.0
-        for voltage, duration in self.segments():
+        for voltage, duration in self._pieces:
             position += model.free_speed_m_per_s(voltage) * duration
             low, high = min(low, position), max(high, position)
         return max(0.0, -low), high
@@ -375,12 +380,12 @@ class IdentificationRun:
     def voltage(self, time_s: float) -> float | None:
         """The voltage at sample time ``time_s``; None once the run is over."""
         if self.end_stops is None:
-            elapsed = time_s - self.start_s
-            voltage = self.plan.voltage_at(elapsed)
-            if voltage is not None:
-                pieces = len(self.plan.segments())
-                self.detail = (f'identifying: piece {self.plan.piece_at(elapsed) + 1} of '
-                               f'{pieces}, {voltage:+.0f} V')
+            plan = self.plan
+            piece = plan.piece_at(time_s - self.start_s)
+            pieces = len(plan.segments())
+            if piece < pieces:
+                voltage = plan.segments()[piece][0]
+                self.detail = f'identifying: piece {piece + 1} of {pieces}, {voltage:+.0f} V'
                 return voltage
             if self._end_stops_from is None or self._latest is None:
                 return None
