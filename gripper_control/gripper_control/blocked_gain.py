@@ -18,6 +18,11 @@ no oscillation; the fingers' creep under it costs a constant voltage (c2 v / c1 
 v = G_b r / k_e, 0.05 V at 1 V/s), which moves the intercept, not the slope. The contact's
 impact is locked in too (about v sqrt(k_e M), 7 N at the creep's 0.1 mm/s): the ramp's
 samples count once the force has risen ``fit_from_rise_n`` above the force held before it.
+From a hold (:meth:`BlockedGainPlan.from_hold`, the controller's ``identify_blocked``) the
+fingers already press: the "creep" is a voltage below any friction, the ramp starts from it,
+the force stays put until the motor force passes the held force plus the friction, and the
+ramp ends once the force has risen ``rise_span_n`` above the held one, so neither the friction
+voltage nor G_b need be known beforehand.
 The force is the one the controller regulates (the gauges' holding force, averaged over
 ``mean_samples`` for the contact test), so G_b is in the regulator's own newtons.
 """
@@ -47,6 +52,7 @@ class BlockedGainPlan:
     fit_from_rise_n: float = 2.0
     min_samples: int = 50
     max_force_n: float = 40.0
+    rise_span_n: float = math.inf       # the ramp also ends this far above the held force
 
     @classmethod
     def above_friction(cls, friction_voltage_v: float, approach_margin_v: float = 0.3,
@@ -59,6 +65,16 @@ class BlockedGainPlan:
         return cls(approach_voltage_v=friction_voltage_v + approach_margin_v,
                    ramp_end_v=friction_voltage_v + end_margin_v)
 
+    @classmethod
+    def from_hold(cls, rise_span_n: float = 20.0, max_voltage_v: float = 6.0,
+                  max_force_n: float = 40.0) -> BlockedGainPlan:
+        """From a hold on the object: 0.1 V (below any friction) for the settling, then the
+        ramp until the force has risen ``rise_span_n`` (about 5 s on the description's motor
+        with 0.5 V of friction and 10 N held); a force that has not risen so far by
+        ``max_voltage_v`` ends the ramp there."""
+        return cls(approach_voltage_v=0.1, ramp_end_v=max_voltage_v, max_approach_s=1.0,
+                   rise_span_n=rise_span_n, max_force_n=max_force_n)
+
     def __post_init__(self) -> None:
         values = (self.approach_voltage_v, self.ramp_end_v, self.ramp_rate_v_per_s)
         if not all(math.isfinite(v) and v > 0.0 for v in values) or \
@@ -66,6 +82,9 @@ class BlockedGainPlan:
             raise ValueError(f'creep {self.approach_voltage_v} V, ramp end {self.ramp_end_v} '
                              f'V, rate {self.ramp_rate_v_per_s} V/s: finite, > 0, the end '
                              'above the creep')
+        if not self.rise_span_n > self.fit_from_rise_n:
+            raise ValueError(f'rise span {self.rise_span_n} N must exceed fit_from_rise_n '
+                             f'{self.fit_from_rise_n} N')
 
 
 @dataclass(frozen=True)
@@ -102,6 +121,23 @@ class BlockedGainRun:
     def done(self) -> bool:
         return self.aborted is not None or self.finished
 
+    def abort(self, reason: str) -> None:
+        """End the run (a command, a fault): no more voltages, no fit."""
+        if not self.done:
+            self.aborted = reason
+
+    @property
+    def detail(self) -> str:
+        """What the run does now (GripperState.detail while it runs)."""
+        if self.done:
+            return f'blocked gain: {self.aborted or "ramp done"}'
+        if self._touched_s is None:
+            return 'blocked gain: waiting for the contact force'
+        if self._held_n is None:
+            return 'blocked gain: settling on the object'
+        return (f'blocked gain: ramping {self._last_v:.2f} V, {len(self.forces_n)} samples '
+                f'above the held {self._held_n:.1f} N')
+
     def voltage(self, stamp_s: float, force_n: float) -> float | None:
         """The voltage until the next sample, from this sample's holding force."""
         if self.done:
@@ -128,7 +164,7 @@ class BlockedGainRun:
         if self._held_n is None:
             self._held_n = mean_n
         voltage = plan.approach_voltage_v + plan.ramp_rate_v_per_s * ramp_s
-        if voltage > plan.ramp_end_v:
+        if voltage > plan.ramp_end_v or mean_n > self._held_n + plan.rise_span_n:
             self.finished = True
             return None
         if force_n > self._held_n + plan.fit_from_rise_n:

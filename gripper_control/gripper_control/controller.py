@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gripper_common.reasons import coded
+from gripper_control.blocked_gain import BlockedGainPlan, BlockedGainRun
 from gripper_control.end_stops import EndStopSearch
 from gripper_control.identification import ExcitationPlan, IdentificationRun
 from gripper_control.low_pass import low_pass
@@ -265,6 +266,7 @@ class GripperController:
         self.voltage_v = 0.0
         self._step_dt = 0.0
         self.identification: IdentificationRun | None = None   # the last one started
+        self.blocked_identification: BlockedGainRun | None = None   # likewise
         self._state = self._snapshot(None)
 
     # Intents ----------------------------------------------------------------------------------
@@ -368,21 +370,55 @@ class GripperController:
                               f'{plan.duration_s:.1f} s, up to {opening_m * 1e3:.1f} mm open'
                               f'{then}')
 
+    def identify_blocked(self, plan: BlockedGainPlan | None = None,
+                         max_held_n: float = 15.0) -> Reply:
+        """Start the blocked force per volt's ramp (:mod:`gripper_control.blocked_gain`) on
+        the object held now: a rigid one, since the ramp raises the force by
+        ``plan.rise_span_n`` (20 N) and leaves it held. Refused in FAULT, before the first
+        sample, while a move, an approach or the force loop runs (wait for HOLDING), without a
+        contact (the holding force below ``contact_force_threshold_n``) and above
+        ``max_held_n`` (the raised force would pass the plan's limit). Its record is
+        :attr:`blocked_identification`."""
+        refused = self._refuse_in_fault()
+        if refused:
+            return refused
+        plan = plan or BlockedGainPlan.from_hold(max_force_n=self.config.max_force_n)
+        sup = self.supervisor
+        if self._last_measurement is None:
+            return Reply.refused(Refusal.NO_SENSOR_DATA, 'no sensor sample yet')
+        if sup.mode not in (Mode.IDLE, Mode.STOPPED_ON_CONTACT, Mode.HOLDING):
+            return Reply.refused(Refusal.BUSY, f'the controller is {sup.mode.name} '
+                                 f'({sup.detail}); wait for HOLDING or stop it first')
+        force_n = self.reported_force_n()
+        threshold_n = self.config.contact_force_threshold_n
+        if not (math.isfinite(force_n) and force_n >= threshold_n):
+            return Reply.refused(Refusal.NOT_IN_CONTACT, (
+                f'{force_n:.2f} N on the fingers (below {threshold_n:.2f} N): the blocked gain '
+                'is measured on a held rigid object; grasp one first (set_force 5)'))
+        if force_n > max_held_n:
+            return Reply.refused(Refusal.FORCE_OUT_OF_RANGE, (
+                f'{force_n:.2f} N held (above {max_held_n:.2f} N): the ramp raises it by '
+                f'{plan.rise_span_n:g} N, past the {plan.max_force_n:g} N limit; grasp more '
+                'lightly first'))
+        self.blocked_identification = BlockedGainRun(plan)
+        sup.accept_blocked_identification(self.blocked_identification)
+        return Reply.accepted(f'identifying the blocked force per volt on {force_n:.1f} N '
+                              f'held: a closing ramp of {plan.ramp_rate_v_per_s:g} V/s until '
+                              f'the force has risen {plan.rise_span_n:g} N (it stays held)')
+
     def use_model(self, model: PlantModel) -> Reply:
-        """Control with ``model`` (identified c1, c2) from now on; only while IDLE, since
+        """Control with ``model`` (identified c1, c2, G_b) from now on; only while IDLE, since
         the laws are rebuilt (their state is that of the model they were built on)."""
         if self.supervisor.mode != Mode.IDLE:
             return Reply.refused(Refusal.BUSY, f'the controller is {self.supervisor.mode.name};'
                                  ' a model is changed only while IDLE')
         self.model = model
-        supervisor = Supervisor(model, self.description.stroke.min_opening_m, self.config)
-        supervisor.detail = self.supervisor.detail
-        supervisor.identification = self.supervisor.identification
-        self.supervisor = supervisor
+        self.supervisor = self.supervisor.idle_with(model)
         self.observer = MotionObserver(model, self._observer_bandwidth)
         self.plant_check = PlantCheck(model)
         return Reply.accepted(f'controlling with c1 {model.c1_m_per_v_s2:.4e} m/(V s^2), '
-                              f'c2 {model.c2_per_s:.3f} 1/s')
+                              f'c2 {model.c2_per_s:.3f} 1/s, blocked force per volt '
+                              f'{model.blocked_force_n_per_v:.3f} N/V')
 
     def observe_slip(self, stamp_s: float, report) -> None:
         """The estimator's slip report for the sample stamped ``stamp_s``
@@ -458,7 +494,7 @@ class GripperController:
                     self.observer.reset(m.opening_m, m.opening_rate_m_per_s)
             self._filter_forces(m, self._step_dt)
             self._last_measurement = m
-            if sup.mode == Mode.IDENTIFYING:
+            if sup.mode == Mode.IDENTIFYING and sup.blocked is None:
                 self.identification.record(m.stamp_s, m.opening_m, applied,
                                            m.potentiometer_counts)
             self.plant_check.update(m.stamp_s, applied, m.opening_rate_m_per_s,

@@ -207,6 +207,7 @@ class Refusal(enum.StrEnum):
     BAD_COMMAND_SIZE = 'bad_command_size'   # a joint command's arrays of the wrong lengths
     BUSY = 'busy'                           # identify while a move or a grasp runs
     IN_CONTACT = 'in_contact'               # identify with a force on the fingers
+    NOT_IN_CONTACT = 'not_in_contact'       # identify_blocked without a held object
     TOO_LITTLE_STROKE = 'too_little_stroke'  # identify without the stroke the plan needs
 
 

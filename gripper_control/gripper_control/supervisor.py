@@ -19,7 +19,9 @@ ROS-free. Modes (gripper_msgs/GripperState numbers, :class:`gripper_control.mode
   while slip is reported (:mod:`gripper_control.slip_reflex`).
 - IDENTIFYING: the identification (:mod:`gripper_control.identification`): the plan's
   voltage steps and sweep with the fingers free, then the end-stop search; a force on the
-  fingers ends it (IDLE), as does its end.
+  fingers ends it (IDLE), as does its end. Or, from a hold on an object, the blocked force
+  per volt (:mod:`gripper_control.blocked_gain`): a slow closing ramp that raises the held
+  force, ending IDLE with the raised force held at 0 V.
 - FAULT: set by the controller on a faulted or stale measurement; 0 V; intents refused. The
   first fault stays the detail (the root cause) until FAULT is left; later ones are kept
   beside it (``latest_fault``).
@@ -32,6 +34,7 @@ from __future__ import annotations
 import collections
 from dataclasses import dataclass, replace
 
+from gripper_control.blocked_gain import BlockedGainRun
 from gripper_control.force_control import ApproachController, ForceRegulator
 from gripper_control.identification import IdentificationRun
 from gripper_control.modes import ControllerConfig, ForceIntent, Mode, OpeningIntent
@@ -123,6 +126,8 @@ TRANSITION_TABLE: tuple[tuple[frozenset[Mode], Mode, str], ...] = (
                                                              'stall (_stop_on_contact)'),
     (frozenset({Mode.IDLE, Mode.POSITIONING}), Mode.IDENTIFYING,
      'identify with the fingers free and at rest (accept_identification)'),
+    (_RESTING | frozenset({Mode.HOLDING}), Mode.IDENTIFYING,
+     'identify_blocked on a held object (accept_blocked_identification)'),
     (_NOT_FAULT, Mode.IDLE, 'stop, a timeout, no contact found, a re-grasp still loaded, the '
                             "identification's end (stop)"),
     (frozenset({Mode.FAULT}), Mode.IDLE, 'fresh, healthy data for fault_recovery_s (stop)'),
@@ -213,10 +218,22 @@ class Supervisor:
         self._last: Estimate | None = None
         self._dt_s = 0.0
         self.identification: IdentificationRun | None = None
+        self.blocked: BlockedGainRun | None = None
 
     @property
     def mode(self) -> Mode:
         return self._mode
+
+    def idle_with(self, model: PlantModel) -> Supervisor:
+        """A supervisor on ``model`` in this one's place (IDLE only: the laws' state is that of
+        the model they were built on): the same detail, runs and last estimate (the clock of
+        the next intent's deadline)."""
+        if self._mode != Mode.IDLE:
+            raise TransitionError(f'a model is changed only while IDLE, not {self._mode.name}')
+        other = Supervisor(model, self.stroke_min_m, self.config)
+        other.detail, other._last = self.detail, self._last
+        other.identification, other.blocked = self.identification, self.blocked
+        return other
 
     def _enter(self, mode: Mode, detail: str) -> None:
         """Change to ``mode`` (or stay in it), saying why in ``detail``: the one place the mode
@@ -233,8 +250,7 @@ class Supervisor:
 
     def accept_opening(self, intent: OpeningIntent, goal: bool = False) -> None:
         now = self._now()
-        if self.identification is not None:
-            self.identification.abort(f'a move to {intent.opening_m:.4f} m')
+        self._abort_runs(f'a move to {intent.opening_m:.4f} m')
         self.intent = intent
         self.reflex.arm(False)
         self.target_opening_m = intent.opening_m
@@ -264,8 +280,7 @@ class Supervisor:
 
     def accept_force(self, intent: ForceIntent) -> None:
         now = self._now()
-        if self.identification is not None:
-            self.identification.abort(f'a grasp at {intent.force_n:.2f} N')
+        self._abort_runs(f'a grasp at {intent.force_n:.2f} N')
         self.intent = intent
         self.reflex.arm(intent.slip_reflex)
         self.target_force_n = intent.force_n
@@ -308,9 +323,16 @@ class Supervisor:
         """Run the identification's excitation (already judged safe by the controller)."""
         self._halt('identification')
         self.reflex.arm(False)
-        self.identification = run
+        self.identification, self.blocked = run, None
         self._enter(Mode.IDENTIFYING, f'identifying: {len(run.plan.segments())} voltage '
                                       f'pieces, {run.plan.duration_s:.1f} s')
+
+    def accept_blocked_identification(self, run: BlockedGainRun) -> None:
+        """Run the blocked-gain ramp on the object held now (judged by the controller)."""
+        self._halt('blocked-gain identification')
+        self.reflex.arm(False)
+        self.identification, self.blocked = None, run
+        self._enter(Mode.IDENTIFYING, run.detail)
 
     def stop(self, reason: str = 'stopped by request: holding with 0 V') -> None:
         """IDLE with 0 V; an open goal ends (stalled if the supervisor found a stall)."""
@@ -360,6 +382,8 @@ class Supervisor:
         return self._force(estimate, dt_s)
 
     def _identifying(self, e: Estimate) -> float:
+        if self.blocked is not None:
+            return self._blocked(e)
         run = self.identification
         if e.contact_force_n > self.config.contact_force_threshold_n:
             why = (f'identification stopped: {e.contact_force_n:.1f} N on the fingers at '
@@ -371,6 +395,17 @@ class Supervisor:
         if voltage is None:
             run.done = True
             self.stop(f'identification: done, {run.samples} samples recorded')
+            return 0.0
+        self.detail = run.detail
+        return voltage
+
+    def _blocked(self, e: Estimate) -> float:
+        """The ramp on the held object; the force stays held at its end (self-locking)."""
+        run = self.blocked
+        voltage = run.voltage(e.sample_time_s, e.force_n)
+        if voltage is None:
+            self.stop(f'{run.detail}; holding {e.force_n:.1f} N with 0 V (open or set_force '
+                      'to release)')
             return 0.0
         self.detail = run.detail
         return voltage
@@ -524,8 +559,7 @@ class Supervisor:
     def _halt(self, reason: str) -> None:
         """End what runs - intent, targets, deadline - before IDLE or FAULT; an open goal ends
         with ``reason``."""
-        if self.identification is not None:
-            self.identification.abort(reason)
+        self._abort_runs(reason)
         self.intent = None
         self.positioner.clear()
         self.regulator.reset()
@@ -536,6 +570,11 @@ class Supervisor:
         if self._goal is not None and not self._goal.done:
             self._goal = GoalStatus.stalled_at(reason) if self.stalled else \
                 GoalStatus.aborted(reason)
+
+    def _abort_runs(self, reason: str) -> None:
+        for run in (self.identification, self.blocked):
+            if run is not None:
+                run.abort(reason)
 
     def _start_force(self, detail: str, keep_drive: bool, hold_off_s: float = 0.0,
                      settle_first: bool = False, engaged_closing: bool = True) -> None:
