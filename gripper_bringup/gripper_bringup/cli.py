@@ -68,6 +68,11 @@ def build_parser() -> argparse.ArgumentParser:
         "potentiometer at both end stops (drives fully closed and open; ~25 s)")
     identify.add_argument('--out', help='params file to write: the identified c1, c2 and the '
                           'potentiometer line checked at the end stops')
+    identify.add_argument('--blocked', action='store_true',
+                          help='instead, identify the blocked force per volt (the force '
+                          "regulator's gain) on the rigid object the fingers hold now "
+                          '(3-15 N): a slow closing ramp that raises the force by 20 N and '
+                          'leaves it held; ~5 s')
     identify.add_argument('--wait', type=finite_float, default=60.0,
                           help='longest wait for the result, s (default 60)')
     commands.add_parser('tare', help='zero the strain gauges when the evidence says the '
@@ -152,7 +157,7 @@ def run_command(client, args) -> int:
         return report(client.trigger('stop'))
     if args.command == 'identify':
         from gripper_bringup.identify_command import run_identify
-        return run_identify(client, args.out, args.wait)
+        return run_identify(client, args.out, args.wait, args.blocked)
     if args.command in ('tare', 'tare-free'):
         return report(client.trigger(args.command.replace('-', '_')))
     if args.command == 'echo':

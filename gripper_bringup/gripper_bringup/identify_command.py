@@ -7,12 +7,19 @@ constant with its standard deviation next to the description's, the sweep's freq
 ``--out`` writes a params file for the next start (``gripper up --params FILE``, or
 ``--ros-args --params-file FILE``): this unit's c1 and c2 for the controller and, when both
 stops were read, the checked line for every node (the driver converts the counts with it).
+
+With ``--blocked`` it calls ``identify_blocked`` instead (the fingers hold a rigid object) and
+prints the blocked force per volt (eq. 2.15 at s = 0) beside the description's; the params file
+then holds it (``plant.blocked_force_n_per_v``) and whatever the free identification gave, since
+each result on ``identified_plant`` carries the other kind's last one.
 """
 from __future__ import annotations
 
 import math
 import pathlib
 import sys
+
+import yaml
 
 from gripper_common.stamps import header_stamp_s
 from gripper_control.identification_endpoint import RESULT_QOS
@@ -21,30 +28,38 @@ from gripper_msgs.msg import IdentifiedPlant
 EXIT_REFUSED = 1
 
 
-def identify(client, wait_s: float) -> IdentifiedPlant | str:
-    """The result of one identification, or the refusal's text."""
+def identify(client, wait_s: float, blocked: bool = False) -> IdentifiedPlant | str:
+    """The result of one identification (``blocked``: identify_blocked), or the refusal's
+    text."""
     asked_s = client.node.get_clock().now().nanoseconds * 1e-9
-    ok, text = client.trigger('identify')
+    ok, text = client.trigger('identify_blocked' if blocked else 'identify')
     if not ok:
         return text
     print(text, flush=True)
+
+    def ours(message: IdentifiedPlant) -> bool:
+        return header_stamp_s(message) > asked_s and message.blocked == blocked
+
     # transient local: a result published before this subscription still arrives
     results = client.collect(IdentifiedPlant, 'identified_plant', RESULT_QOS, wait_s,
-                             enough=lambda box: any(header_stamp_s(m) > asked_s for m in box))
-    mine = [m for m in results if header_stamp_s(m) > asked_s]
+                             enough=lambda box: any(ours(m) for m in box))
+    mine = [m for m in results if ours(m)]
     return mine[-1] if mine else f'no result on identified_plant within {wait_s:g} s'
 
 
+def _row(name, value, stddev, unit, nominal=None, scale=1.0, digits=4) -> str:
+    """One constant: value +/- standard deviation, beside the description's."""
+    text = f'  {name:9s} {value * scale:.{digits}g} +/- {stddev * scale:.2g} {unit}'
+    if nominal is not None and math.isfinite(value):
+        text += f'   (description {nominal * scale:.{digits}g}, {value / nominal - 1:+.1%})'
+    return text
+
+
 def _constants(result: IdentifiedPlant) -> list[str]:
-    def row(name, value, stddev, unit, nominal=None, scale=1.0, digits=4):
-        text = f'  {name:9s} {value * scale:.{digits}g} +/- {stddev * scale:.2g} {unit}'
-        if nominal is not None and math.isfinite(value):
-            text += f'   (description {nominal * scale:.{digits}g}, {value / nominal - 1:+.1%})'
-        return text
-    return [row('c1', result.c1, result.c1_stddev, 'mm/(V s^2)', result.nominal_c1, 1e3),
-            row('c2', result.c2, result.c2_stddev, '1/s', result.nominal_c2),
-            row('friction', result.friction_voltage, result.friction_voltage_stddev, 'V'),
-            row('backlash', result.backlash, result.backlash_stddev, 'um', scale=1e6,
+    return [_row('c1', result.c1, result.c1_stddev, 'mm/(V s^2)', result.nominal_c1, 1e3),
+            _row('c2', result.c2, result.c2_stddev, '1/s', result.nominal_c2),
+            _row('friction', result.friction_voltage, result.friction_voltage_stddev, 'V'),
+            _row('backlash', result.backlash, result.backlash_stddev, 'um', scale=1e6,
                 digits=3)]
 
 
@@ -79,34 +94,70 @@ def _potentiometer(result: IdentifiedPlant) -> list[str]:
         f'{result.nominal_potentiometer_offset * 1e3:.4f} mm)']
 
 
+def _blocked(result: IdentifiedPlant) -> list[str]:
+    """The blocked force per volt from the ramp on a held object."""
+    if not math.isfinite(result.blocked_force_per_volt):
+        return [f'  blocked force per volt: {result.blocked_message}']
+    return [f'  blocked force per volt ({result.blocked_samples} ramp samples, residual '
+            f'{result.blocked_residual_rms:.2f} N rms):',
+            _row('G_b', result.blocked_force_per_volt, result.blocked_force_per_volt_stddev,
+                 'N/V', result.nominal_blocked_force_per_volt),
+            _row('intercept', result.blocked_friction_voltage,
+                 result.blocked_friction_voltage_stddev, 'V (friction plus the ramp\'s creep)'),
+            f'  applied: {"yes" if result.blocked_applied else "no"}']
+
+
 def describe(result: IdentifiedPlant) -> str:
+    if result.blocked:
+        free = ([] if not math.isfinite(result.c1) else
+                ['  carried from the last free identification:', *_constants(result)])
+        return '\n'.join([result.message, *_blocked(result), *free])
     head = (f'{result.message} ({result.samples} samples, residual '
             f'{result.residual_rms * 1e6:.0f} um rms)')
     return '\n'.join([head, *_constants(result), *_sweep(result), *_potentiometer(result),
                       f'  applied: {"yes" if result.applied else "no"}'])
 
 
-def params_yaml(result: IdentifiedPlant) -> str:
-    """The params file: c1, c2 for the controller; the checked line for every node."""
-    text = ('# This unit\'s plant, identified by `gripper identify` (gripper_control.'
-            'identification).\n'
-            f'# friction {result.friction_voltage:.4f} V, backlash '
-            f'{result.backlash * 1e6:.1f} um (reported, not used by the controller)\n')
-    if result.potentiometer_checked:
-        # c1 was fitted on openings read through this line: the two go together
-        text += ('# the potentiometer line through both end stops (eq. 5.47)\n'
-                 '/**:\n'
-                 '  ros__parameters:\n'
-                 f'    potentiometer.metres_per_count: {result.metres_per_count:.9e}\n'
-                 f'    potentiometer.offset_m: {result.potentiometer_offset:.9e}\n')
-    return text + ('/**/gripper_controller:\n'
-                   '  ros__parameters:\n'
-                   f'    plant.c1_m_per_v_s2: {result.c1:.6e}\n'
-                   f'    plant.c2_per_s: {result.c2:.6f}\n')
+ALL_NODES, CONTROLLER = '/**', '/**/gripper_controller'
 
 
-def run_identify(client, out: str | None, wait_s: float) -> int:
-    result = identify(client, wait_s)
+def identified_parameters(result: IdentifiedPlant) -> dict[str, dict[str, float]]:
+    """What the result gives, per node pattern: c1, c2 and the blocked force per volt for the
+    controller (those identified), the checked line for every node (c1 was fitted on
+    openings read through it: the two go together)."""
+    controller: dict[str, float] = {}
+    every: dict[str, float] = {}
+    if math.isfinite(result.c1) and math.isfinite(result.c2):
+        controller.update({'plant.c1_m_per_v_s2': float(result.c1),
+                           'plant.c2_per_s': float(result.c2)})
+        if result.potentiometer_checked:
+            every.update({'potentiometer.metres_per_count': float(result.metres_per_count),
+                          'potentiometer.offset_m': float(result.potentiometer_offset)})
+    if math.isfinite(result.blocked_force_per_volt):
+        controller['plant.blocked_force_n_per_v'] = float(result.blocked_force_per_volt)
+    return {pattern: values for pattern, values in ((ALL_NODES, every),
+                                                    (CONTROLLER, controller)) if values}
+
+
+def params_yaml(result: IdentifiedPlant, existing: str = '') -> str:
+    """The params file: :func:`identified_parameters` over those of ``existing`` (an earlier
+    file's text: a blocked identification keeps the free one's c1 and c2, and the other way
+    round)."""
+    merged = yaml.safe_load(existing) or {}
+    if not isinstance(merged, dict):
+        raise ValueError('the existing params file holds no mapping of node patterns')
+    for pattern, values in identified_parameters(result).items():
+        merged.setdefault(pattern, {}).setdefault('ros__parameters', {}).update(values)
+    head = ("# This unit's plant, identified by `gripper identify` (gripper_control."
+            'identification, gripper_control.blocked_gain).\n')
+    if math.isfinite(result.c1):
+        head += (f'# friction {result.friction_voltage:.4f} V, backlash '
+                 f'{result.backlash * 1e6:.1f} um (reported, not used by the controller)\n')
+    return head + yaml.safe_dump(merged, sort_keys=False)
+
+
+def run_identify(client, out: str | None, wait_s: float, blocked: bool = False) -> int:
+    result = identify(client, wait_s, blocked)
     if isinstance(result, str):
         print(result if result.startswith('refused') else f'refused: {result}',
               file=sys.stderr)
@@ -116,7 +167,13 @@ def run_identify(client, out: str | None, wait_s: float) -> int:
         return EXIT_REFUSED
     if out:
         path = pathlib.Path(out)
-        path.write_text(params_yaml(result))
+        try:
+            text = params_yaml(result, path.read_text() if path.exists() else '')
+        except (ValueError, yaml.YAMLError) as error:
+            print(f'not written: {path} is no params file to add to ({error})',
+                  file=sys.stderr)
+            return EXIT_REFUSED
+        path.write_text(text)
         print(f'params written to {path} (gripper up --params {path})')
     return 0
 

@@ -7,9 +7,10 @@ latency: at 8.9 mm/s each millisecond of delay is 9 um of travel), or on a timer
 ``control_rate_hz`` - and publishes ``cmd/armature_voltage``, ``state`` and ``joint_states``.
 
 - services ``set_opening`` (SetOpening), ``set_force`` (SetForce), ``stop`` (Trigger),
-  ``identify`` (Trigger) with its result on ``identified_plant``
+  ``identify`` and ``identify_blocked`` (Trigger) with their results on ``identified_plant``
   (:mod:`gripper_control.identification_endpoint`); the parameters ``plant.c1_m_per_v_s2``,
-  ``plant.c2_per_s`` take a unit's identified constants from a params file;
+  ``plant.c2_per_s`` and ``plant.blocked_force_n_per_v`` take a unit's identified constants
+  from a params file;
 - actions ``gripper_command`` (gripper_msgs GripperCommand), ``gripper_cmd``
   (control_msgs/action/GripperCommand, what MoveIt's gripper controller sends) and
   ``parallel_gripper_cmd`` (control_msgs/action/ParallelGripperCommand, a JointState for the
@@ -110,12 +111,19 @@ NODE_PARAMETERS = [
     ParameterSpec('plant.c2_per_s', 0.0, 'c2 of eq. 2.16 identified on this unit (effective: '
                   'back EMF and viscous friction); 0 = the description\'s', 0.0, 1000.0,
                   read_only=True),
+    ParameterSpec('plant.blocked_force_n_per_v', 0.0, 'the blocked force per volt (eq. 2.15 at '
+                  's = 0, the force regulator\'s gain) identified on this unit (gripper '
+                  'identify --blocked --out writes it); 0 = the description\'s', 0.0, 1000.0,
+                  read_only=True),
     ParameterSpec('identification_end_stops', True, 'identify also checks the potentiometer '
                   'line against both end stops (drives the fingers fully closed, then open)',
                   read_only=True),
     ParameterSpec('identification_apply', True, 'control with the result of an identification '
                   '(service identify) as soon as it is fitted', read_only=True),
 ]
+# The parameters that carry a unit's identified constants: PlantModel field of each.
+UNIT_PARAMETERS = {'plant.c1_m_per_v_s2': 'c1_m_per_v_s2', 'plant.c2_per_s': 'c2_per_s',
+                   'plant.blocked_force_n_per_v': 'blocked_force_n_per_v'}
 # After the process was held up, how long the loop waits for the samples that arrived meanwhile
 # before it judges the data stale (ControllerNode._held_up): the driver's command timeout, so a
 # dead driver is still reported within stale_timeout_s + this of the last sample.
@@ -196,13 +204,20 @@ class ControllerNode(Node):
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info('ready: set_opening, set_force, stop, ' + ', '.join(
             kind.name for kind in kinds))
+        model = self.core.model
+        given = [name for name in UNIT_PARAMETERS if self.parameters[name]]
+        self.get_logger().info(
+            f'plant: c1 {model.c1_m_per_v_s2:.4e} m/(V s^2), c2 {model.c2_per_s:.3f} 1/s, '
+            f'blocked force per volt {model.blocked_force_n_per_v:.3f} N/V ('
+            + (f'identified: {", ".join(given)}' if given else "the description's") + ')')
 
     def _unit_model(self) -> PlantModel:
-        """The description's model, with this unit's identified c1 and c2 where given."""
+        """The description's model, with this unit's identified c1, c2 and blocked force per
+        volt where given (:data:`UNIT_PARAMETERS`, 0 = not given)."""
         nominal = self.nominal_model
-        c1, c2 = self.parameters['plant.c1_m_per_v_s2'], self.parameters['plant.c2_per_s']
-        return dataclasses.replace(nominal, c1_m_per_v_s2=c1 or nominal.c1_m_per_v_s2,
-                                   c2_per_s=c2 or nominal.c2_per_s)
+        return dataclasses.replace(nominal, **{
+            field: self.parameters[name] or getattr(nominal, field)
+            for name, field in UNIT_PARAMETERS.items()})
 
     def latest_sample_missing(self) -> bool:
         return self._latest is None

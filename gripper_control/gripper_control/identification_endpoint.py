@@ -12,12 +12,20 @@ subscribers). If ``identification_apply`` is set (the default), it is also put t
 (:meth:`GripperController.use_model`) while the controller is still IDLE. A stopped
 excitation, or a record the fit refuses, is published with success false and the reason.
 
+``identify_blocked`` (std_srvs/Trigger) starts the blocked force per volt's ramp on the object
+held now (:meth:`GripperController.identify_blocked`, :mod:`gripper_control.blocked_gain`);
+its fit (a line through about a thousand samples) is published on the same topic, with the
+free identification's last result carried along (and the other way round), and applied to the
+force regulator as the free one is.
+
 The result is applied in the node's executor (a timer polls the worker): the core is only
 touched there.
 """
 from __future__ import annotations
 
 import concurrent.futures
+import copy
+import dataclasses
 import math
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -36,6 +44,10 @@ POTENTIOMETER_FIELDS = ('closed_stop_counts', 'closed_stop_counts_stddev', 'open
                         'open_stop_counts_stddev', 'metres_per_count', 'metres_per_count_stddev',
                         'potentiometer_offset', 'potentiometer_offset_stddev',
                         'closed_stop_error', 'open_stop_error')
+BLOCKED_ESTIMATES = ('blocked_force_per_volt', 'blocked_friction_voltage')
+BLOCKED_VALUES = (*BLOCKED_ESTIMATES, *(f'{name}_stddev' for name in BLOCKED_ESTIMATES),
+                  'blocked_residual_rms')          # NaN until identify_blocked has run
+BLOCKED_FIELDS = (*BLOCKED_VALUES, 'blocked_samples', 'blocked_applied', 'blocked_message')
 
 
 def fill_sweep(message: IdentifiedPlant, sweep) -> None:
@@ -73,26 +85,41 @@ class IdentificationEndpoint:
         self.end_stops = end_stops
         self.publisher = node.create_publisher(IdentifiedPlant, 'identified_plant', RESULT_QOS)
         node.create_service(Trigger, 'identify', self._on_identify)
+        node.create_service(Trigger, 'identify_blocked', self._on_identify_blocked)
         self._worker = concurrent.futures.ThreadPoolExecutor(max_workers=1)
         self._fitting: concurrent.futures.Future | None = None
         self._run = None                 # the run whose result is still to be published
+        self._blocked_run = None         # likewise, of identify_blocked
+        self._last: IdentifiedPlant | None = None
         node.create_timer(POLL_PERIOD_S, self._poll)
 
     def _on_identify(self, request, response):
+        if self._answer(response, lambda core: core.identify(end_stops=self.end_stops)):
+            self._run = self.node.core.identification
+        return response
+
+    def _on_identify_blocked(self, request, response):
+        if self._answer(response, lambda core: core.identify_blocked()):
+            self._blocked_run = self.node.core.blocked_identification
+        return response
+
+    def _answer(self, response, start) -> bool:
+        """Start a run through ``start(core)``; the reply into ``response``; accepted?"""
         if self.node.latest_sample_missing():
             response.success, response.message = False, \
                 'no_sensor_data: no sensor data yet (is the driver running?)'
-            return response
-        reply = self.node.core.identify(end_stops=self.end_stops)
+            return False
+        reply = start(self.node.core)
         response.success, response.message = reply.success, reply.message
+        # rclpy ties a log call's line to one severity: one line each
         if reply.success:
-            self._run = self.node.core.identification
             self.node.get_logger().info(reply.message)
         else:
             self.node.get_logger().warn(reply.message)
-        return response
+        return reply.success
 
     def _poll(self) -> None:
+        self._poll_blocked()
         run = self._run
         if run is None:
             return
@@ -134,10 +161,50 @@ class IdentificationEndpoint:
                                f'{core.supervisor.mode.name} (identify again from IDLE)')
         self._publish(message)
 
+    def _poll_blocked(self) -> None:
+        run = self._blocked_run
+        if run is None or not run.done:
+            return
+        self._blocked_run = None
+        core = self.node.core
+        if self._last is None:
+            message = self._message(False, 'not identified (identify_blocked only)', None)
+        else:
+            message = copy.deepcopy(self._last)
+            message.header.stamp = self.node.get_clock().now().to_msg()
+        message.blocked, message.blocked_applied = True, False
+        message.blocked_samples = len(run.forces_n)
+        try:
+            fit = run.fit()
+        except ValueError as error:
+            message.success = False
+            for field in BLOCKED_VALUES:
+                setattr(message, field, math.nan)
+            message.message = message.blocked_message = f'blocked fit refused: {error}'
+            self._publish(message)
+            return
+        for field, estimate in zip(BLOCKED_ESTIMATES, (fit.gain_n_per_v, fit.friction_voltage_v),
+                                   strict=True):
+            setattr(message, field, estimate.value)
+            setattr(message, f'{field}_stddev', estimate.stddev)
+        message.blocked_residual_rms, message.success = fit.residual_rms_n, True
+        text = f'blocked force per volt identified: {fit.gain_n_per_v.value:.3f} N/V'
+        if self.apply and core.supervisor.mode == Mode.IDLE:
+            reply = core.use_model(dataclasses.replace(
+                core.model, blocked_force_n_per_v=fit.gain_n_per_v.value))
+            message.blocked_applied = reply.success
+            text += '; the force regulator uses it' if reply.success else f'; {reply.message}'
+        elif self.apply:
+            text += (f'; not applied: the controller is {core.supervisor.mode.name} '
+                     '(identify_blocked again and leave it IDLE)')
+        message.message = message.blocked_message = text
+        self._publish(message)
+
     def _message(self, success: bool, text: str, run) -> IdentifiedPlant:
         nominal = self.node.nominal_model
         nan = math.nan
-        message = IdentifiedPlant(success=success, message=text, samples=run.samples,
+        message = IdentifiedPlant(success=success, message=text,
+                                  samples=0 if run is None else run.samples,
                                   c1=nan, c1_stddev=nan, c2=nan, c2_stddev=nan,
                                   friction_voltage=nan, friction_voltage_stddev=nan,
                                   backlash=nan, backlash_stddev=nan, residual_rms=nan,
@@ -146,6 +213,14 @@ class IdentificationEndpoint:
                                   potentiometer_message='not checked')
         for field in POTENTIOMETER_FIELDS:
             setattr(message, field, nan)
+        if self._last is not None:      # the last blocked result goes along
+            for field in BLOCKED_FIELDS:
+                setattr(message, field, getattr(self._last, field))
+        else:
+            for field in BLOCKED_VALUES:
+                setattr(message, field, nan)
+            message.blocked_message = 'not identified'
+        message.nominal_blocked_force_per_volt = nominal.blocked_force_n_per_v
         line = self.node.core.description.potentiometer
         message.nominal_metres_per_count = line.metres_per_count
         message.nominal_potentiometer_offset = line.offset_m
@@ -153,8 +228,11 @@ class IdentificationEndpoint:
         return message
 
     def _publish(self, message: IdentifiedPlant) -> None:
-        log = self.node.get_logger().info if message.success else self.node.get_logger().warn
-        log(f'identified_plant: {message.message}')
+        self._last = message
+        if message.success:
+            self.node.get_logger().info(f'identified_plant: {message.message}')
+        else:
+            self.node.get_logger().warn(f'identified_plant: {message.message}')
         self.publisher.publish(message)
 
     def close(self) -> None:

@@ -1,8 +1,11 @@
 # The plant identified from its own motion (gripper_control.identification), published by
 # gripper_controller on `identified_plant` (reliable, transient local: the last one stays
-# for late subscribers) when an identification ends, fitted or not.
+# for late subscribers) when an identification ends, fitted or not: `identify` (the fingers
+# free: c1 to the potentiometer) or `identify_blocked` (on a held object: the blocked_*
+# fields). Each message carries the other kind's last result too (NaN: none yet).
 
 std_msgs/Header header                # when the fit ended
+bool blocked                          # this message ends identify_blocked, not identify
 bool success                          # false: refused record, stopped excitation; see message
 string message
 uint32 samples                        # samples of the record
@@ -47,3 +50,15 @@ float64 nominal_metres_per_count      # the description's line
 float64 nominal_potentiometer_offset
 float64 closed_stop_error             # m, the description's line at the closed stop minus the stop
 float64 open_stop_error               # m, the same at the open stop
+
+# The blocked force per volt G_b (eq. 2.15 at s = 0; the force regulator's gain), from a
+# closing-voltage ramp on a held rigid object (gripper_control.blocked_gain).
+float64 blocked_force_per_volt        # N/V, the slope of the held force on the voltage
+float64 blocked_force_per_volt_stddev
+float64 blocked_friction_voltage      # V, the intercept: the friction plus the ramp's creep
+float64 blocked_friction_voltage_stddev
+float64 blocked_residual_rms          # N
+uint32 blocked_samples
+float64 nominal_blocked_force_per_volt
+bool blocked_applied                  # the force regulator now uses blocked_force_per_volt
+string blocked_message
