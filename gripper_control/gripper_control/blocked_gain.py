@@ -89,8 +89,11 @@ class BlockedGainPlan:
 
 @dataclass(frozen=True)
 class BlockedGain:
-    """The fit of :meth:`BlockedGainRun.fit`. The standard deviations take the residuals as
-    independent; the gauges' noise is, the ramp's small ripples are not (a lower bound)."""
+    """The fit of :meth:`BlockedGainRun.fit`. The standard deviations count the residuals'
+    correlation from sample to sample (the force filter and the ramp's small ripples make
+    neighbours alike): the least-squares ones, which take them as independent, grown by
+    sqrt((1 + rho) / (1 - rho)) for the residuals' lag-one autocorrelation rho (an AR(1)
+    model of them)."""
 
     gain_n_per_v: Estimate
     friction_voltage_v: Estimate      # with the ramp's creep voltage (module docstring)
@@ -187,7 +190,9 @@ class BlockedGainRun:
         (slope, intercept), *_ = np.linalg.lstsq(design, force, rcond=None)
         residual = force - design @ np.array([slope, intercept])
         sigma2 = float(residual @ residual) / max(u.size - 2, 1)
-        covariance = sigma2 * np.linalg.inv(design.T @ design)
+        rho = min(max(float(residual[1:] @ residual[:-1]) / float(residual @ residual), 0.0),
+                  0.99) if residual.any() else 0.0
+        covariance = sigma2 * (1.0 + rho) / (1.0 - rho) * np.linalg.inv(design.T @ design)
         # U_c = -b / a: first-order propagation with the covariance of (a, b)
         grad = np.array([intercept / slope ** 2, -1.0 / slope])
         return BlockedGain(Estimate(float(slope), math.sqrt(covariance[0, 0])),

@@ -62,3 +62,8 @@ def test_a_bad_plan_is_refused(fields):
 def test_the_runs_first_sample_with_a_nan_force_ends_it():
     run = BlockedGainRun(BlockedGainPlan())
     assert run.voltage(0.0, math.nan) is None and run.done and 'nan' in run.aborted
+
+
+def test_a_rise_span_inside_the_fits_start_is_refused():
+    with pytest.raises(ValueError, match='rise span'):
+        BlockedGainPlan(rise_span_n=1.0)
