@@ -16,8 +16,10 @@
    ramp's duration.
 
 3. What it changes: grasps at 5, 10 and 25 N with the expected width, from 3.6 cm, by a
-   controller on the unit's true c1 and c2 and either the description's G_b (the baseline) or
-   the identified one: the time to HOLDING, the true force held and its peak on the way.
+   controller (a) as shipped: the description's constants and potentiometer line; (b) as the
+   free identification's params file leaves it: the unit's c1, c2 and line (the truth, which
+   bench_identify.py finds within 0.7 %) and the description's G_b; (c) the same with the
+   identified G_b. Printed: the time to HOLDING, the true force held and its peak on the way.
 
 Run: (after make setup)
      .venv/bin/python bench/bench_blocked_gain.py [--units 10]
@@ -46,13 +48,16 @@ GRASP_FORCES_N = (5.0, 10.0, 25.0)
 START_M, WIDTH_M = 0.036, 0.03
 
 
-def unit_loop(description, unit: PlantUnit, seed: int, model: PlantModel) -> ClosedLoop:
-    """The unit before the centred object under a controller on ``model``."""
+def unit_loop(description, unit: PlantUnit, seed: int, model: PlantModel,
+              line=None) -> ClosedLoop:
+    """The unit before the centred object under a controller on ``model``, the driver reading
+    the potentiometer through ``line`` (default the description's)."""
     sim = Simulator(unit.description, dataclasses.replace(load_scenario('centred'),
                                                           initial_opening_m=START_M),
                     seed=seed, plant_config=unit.plant)
-    loop = ClosedLoop(sim, GripperController(description, model=model), record=False,
-                      description=description)
+    suite = description if line is None else dataclasses.replace(description, potentiometer=line)
+    loop = ClosedLoop(sim, GripperController(suite, model=model), record=False,
+                      description=suite)
     loop.run(0.5)
     return loop
 
@@ -100,13 +105,15 @@ def ramp_alone(description) -> None:
 def on_units(description, units: int) -> None:
     nominal_model = PlantModel.from_description(description)
     worst = {'fit': 0.0, 'nominal': 0.0, 'ramp_s': 0.0}
-    times = {'description': [], 'identified': []}
+    cases = ('as shipped', 'description G_b', 'identified G_b')
+    times = {name: [] for name in cases}
+    peaks = {name: 0.0 for name in cases}
     for seed in range(units):
         unit = PlantUnit.draw(description, seed)
         truth = unit.truth()
         true_model = dataclasses.replace(nominal_model, c1_m_per_v_s2=truth.c1_m_per_v_s2,
                                          c2_per_s=truth.c2_per_s)
-        loop = unit_loop(description, unit, seed, true_model)
+        loop = unit_loop(description, unit, seed, true_model, truth.potentiometer)
         grasp(loop, 5.0)
         controller = loop.controller
         assert controller.identify_blocked().success
@@ -123,23 +130,27 @@ def on_units(description, units: int) -> None:
         print(f'\nunit {seed}: G_b x{unit.blocked_gain_scale:.3f}; identified {gain.value:.3f} '
               f'+/- {gain.stddev:.3f} N/V (true {true_gain:.3f}, {error:+.2%}; the description '
               f'{nominal_error:+.1%}); ramp {ramp_s:.1f} s, {fit.samples} samples')
-        for name, gain_n_per_v in (('description', nominal_model.blocked_force_n_per_v),
-                                   ('identified', gain.value)):
-            model = dataclasses.replace(true_model, blocked_force_n_per_v=gain_n_per_v)
+        models = {'as shipped': nominal_model, 'description G_b': true_model,
+                  'identified G_b': dataclasses.replace(true_model,
+                                                        blocked_force_n_per_v=gain.value)}
+        for name, model in models.items():
+            line = None if name == 'as shipped' else truth.potentiometer
             cells = []
             for force_n in GRASP_FORCES_N:
-                took_s, held_n, peak_n = grasp(unit_loop(description, unit, seed, model),
+                took_s, held_n, peak_n = grasp(unit_loop(description, unit, seed, model, line),
                                                force_n)
                 times[name].append(took_s)
+                peaks[name] = max(peaks[name], peak_n / force_n)
                 cells.append(f'{force_n:4.0f} N: {took_s:5.2f} s, held {held_n:5.2f}, peak '
                              f'{peak_n:5.2f}')
-            print(f'  grasps on the {name:11s} G_b: ' + ' | '.join(cells))
+            print(f'  {name:15s}: ' + ' | '.join(cells))
     print('\nsummary')
     print(f'  worst |error| of G_b: identified {worst["fit"]:.2%}, the description '
           f'{worst["nominal"]:.1%}; longest ramp {worst["ramp_s"]:.1f} s')
     for name, spent in times.items():
-        print(f'  time to HOLDING on the {name:11s} G_b: mean {sum(spent) / len(spent):.2f} s, '
-              f'longest {max(spent):.2f} s over {len(spent)} grasps')
+        print(f'  {name:15s}: time to HOLDING mean {sum(spent) / len(spent):.2f} s, longest '
+              f'{max(spent):.2f} s over {len(spent)} grasps; worst peak / target '
+              f'{peaks[name]:.2f}')
 
 
 def main() -> None:

@@ -7,25 +7,14 @@ import dataclasses
 
 import pytest
 
-from gripper_control.controller import GripperController
-from gripper_control.modes import Mode, Refusal, refusal_code
-from gripper_sim.scenario import load_scenario
-from gripper_sim.simulator import Simulator
-from gripper_sim.units import PlantUnit
-from support.closed_loop import ClosedLoop
+from gripper_control.modes import Mode, Refusal
+from support.closed_loop import assert_refused_unchanged, unit_loop
 
 LOW_GAIN_UNIT, HIGH_GAIN_UNIT = 5, 9      # G_b x0.86 and x1.13 of the description's
 
 
-def loop_on(description, seed: int, opening_m: float = 0.036, scenario: str = 'centred'):
-    unit = PlantUnit.draw(description, seed)
-    sim = Simulator(unit.description, dataclasses.replace(load_scenario(scenario),
-                                                          initial_opening_m=opening_m),
-                    seed=seed, plant_config=unit.plant)
-    loop = ClosedLoop(sim, GripperController(description), record=False,
-                      description=description)
-    loop.run(0.5)
-    return unit, loop
+def loop_on(description, seed: int, opening_m: float = 0.036):
+    return unit_loop(description, seed, opening_m, 'centred')
 
 
 def hold(loop, force_n: float) -> float:
@@ -84,10 +73,8 @@ def test_identify_blocked_is_refused_with_the_reason_and_changes_nothing(descrip
     elif case == 'approaching':
         assert controller.set_force(5.0).success
         loop.run(0.2)
-    before = loop.last.state.mode
-    reply = controller.identify_blocked()
-    assert not reply.success and refusal_code(reply.message) == expected, reply.message
-    assert loop.step().state.mode == before and controller.blocked_identification is None
+    assert_refused_unchanged(loop, controller.identify_blocked, expected,
+                             lambda: controller.blocked_identification)
 
 
 def test_a_command_during_the_ramp_ends_it(description):

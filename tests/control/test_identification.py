@@ -20,6 +20,7 @@ from gripper_sim.plant import PlantConfig
 from gripper_sim.scenario import load_scenario
 from gripper_sim.simulator import Simulator
 from gripper_sim.units import PlantUnit, UnitSpread, scaled
+from support.closed_loop import assert_refused_unchanged, unit_loop
 
 PERIOD_S = 0.002
 
@@ -132,23 +133,9 @@ def test_the_plan_says_how_far_it_moves(description):
 
 # On the controller ------------------------------------------------------------------------
 
-def free_loop(description, opening_m: float = 0.04, seed: int = 0, scenario: str = 'none'):
-    from gripper_control.controller import GripperController
-    from support.closed_loop import ClosedLoop
-    unit = PlantUnit.draw(description, seed)
-    sim = Simulator(unit.description, dataclasses.replace(load_scenario(scenario),
-                                                          initial_opening_m=opening_m),
-                    seed=seed, plant_config=unit.plant)
-    # the suite's description: the driver reads the unit through the nominal line
-    loop = ClosedLoop(sim, GripperController(description), record=False,
-                      description=description)
-    loop.run(0.5)
-    return unit, loop
-
-
 def test_the_controller_identifies_and_then_uses_the_result(description):
     from gripper_control.modes import Mode
-    unit, loop = free_loop(description)
+    unit, loop = unit_loop(description)
     controller = loop.controller
     reply = controller.identify()
     assert reply.success, reply.message
@@ -218,11 +205,11 @@ def test_a_fit_on_the_nominal_line_converts_to_the_stops_line(description):
 @pytest.mark.parametrize('case', ['holding', 'in_contact', 'stroke_low', 'stroke_high',
                                   'busy'])
 def test_identify_is_refused_with_the_reason_and_changes_nothing(description, case):
-    from gripper_control.modes import Mode, Refusal, refusal_code
+    from gripper_control.modes import Mode, Refusal
     opening = {'stroke_low': 0.0045, 'stroke_high': 0.07}.get(case, 0.036)
     scenario = 'centred' if case in ('holding', 'in_contact') else 'none'
-    unit, loop = free_loop(description, 0.0299 if case == 'in_contact' else opening,
-                           scenario=scenario)
+    unit, loop = unit_loop(description, 0, 0.0299 if case == 'in_contact' else opening,
+                           scenario)
     controller = loop.controller
     expected = {'holding': Refusal.BUSY, 'in_contact': Refusal.IN_CONTACT,
                 'stroke_low': Refusal.TOO_LITTLE_STROKE,
@@ -233,15 +220,13 @@ def test_identify_is_refused_with_the_reason_and_changes_nothing(description, ca
     elif case == 'busy':
         assert controller.set_opening(0.01).success
         loop.run(0.2)
-    before = loop.last.state.mode
-    reply = controller.identify()
-    assert not reply.success and refusal_code(reply.message) == expected, reply.message
-    assert loop.step().state.mode == before and controller.identification is None
+    assert_refused_unchanged(loop, controller.identify, expected,
+                             lambda: controller.identification)
 
 
 def test_a_command_during_the_excitation_ends_it(description):
     from gripper_control.modes import Mode
-    _, loop = free_loop(description)
+    _, loop = unit_loop(description)
     controller = loop.controller
     assert controller.identify().success
     loop.run(1.0)

@@ -226,3 +226,33 @@ def closing_move(simulator, controller, distance_m: float, duration_s: float, *,
     trace = loop.trace.arrays()
     trace['time_s'] = trace['time_s'] - start_s
     return ClosingMove(target, trace, loop.last.state)
+
+
+def unit_loop(description: GripperDescription, seed: int = 0, opening_m: float = 0.04,
+              scenario: str = 'none'):
+    """Drawn unit ``seed`` of gripper_sim.units at ``opening_m`` in ``scenario``, under a
+    controller on ``description`` (the driver reads the unit through its nominal line, as
+    the suite does), run for 0.5 s: (unit, loop)."""
+    import dataclasses
+
+    from gripper_sim.scenario import load_scenario
+    from gripper_sim.simulator import Simulator
+    from gripper_sim.units import PlantUnit
+    unit = PlantUnit.draw(description, seed)
+    sim = Simulator(unit.description, dataclasses.replace(load_scenario(scenario),
+                                                          initial_opening_m=opening_m),
+                    seed=seed, plant_config=unit.plant)
+    loop = ClosedLoop(sim, GripperController(description), record=False,
+                      description=description)
+    loop.run(0.5)
+    return unit, loop
+
+
+def assert_refused_unchanged(loop: ClosedLoop, start, code, record) -> None:
+    """``start()`` is refused with ``code``; the next step's mode is the one before and
+    ``record()`` (the run it would have started) is still None."""
+    from gripper_control.modes import refusal_code
+    before = loop.last.state.mode
+    reply = start()
+    assert not reply.success and refusal_code(reply.message) == code, reply.message
+    assert loop.step().state.mode == before and record() is None
