@@ -24,6 +24,7 @@
   <exec_depend>control_msgs</exec_depend>
   <exec_depend>action_msgs</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
 
   <exec_depend>gripper_common</exec_depend>
   <exec_depend>robot_state_publisher</exec_depend>

@@ -123,16 +123,20 @@ ALL_NODES, CONTROLLER = '/**', '/**/gripper_controller'
 
 def identified_parameters(result: IdentifiedPlant) -> dict[str, dict[str, float]]:
     """What the result gives, per node pattern: c1, c2 and the blocked force per volt for the
-    controller (those identified), the checked line for every node (c1 was fitted on
-    openings read through it: the two go together)."""
+    controller (those identified), and with c1 the potentiometer line it is per metre of for
+    every node (the checked one, or the one the suite read with: the two go together)."""
     controller: dict[str, float] = {}
     every: dict[str, float] = {}
     if math.isfinite(result.c1) and math.isfinite(result.c2):
         controller.update({'plant.c1_m_per_v_s2': float(result.c1),
                            'plant.c2_per_s': float(result.c2)})
-        if result.potentiometer_checked:
-            every.update({'potentiometer.metres_per_count': float(result.metres_per_count),
-                          'potentiometer.offset_m': float(result.potentiometer_offset)})
+        # c1 is per metre of the checked line, or else of the line the suite read with (the
+        # "nominal" one): written either way, so no older line in the file is paired with it
+        checked = result.potentiometer_checked
+        every.update({'potentiometer.metres_per_count': float(
+            result.metres_per_count if checked else result.nominal_metres_per_count),
+            'potentiometer.offset_m': float(
+                result.potentiometer_offset if checked else result.nominal_potentiometer_offset)})
     if math.isfinite(result.blocked_force_per_volt):
         controller['plant.blocked_force_n_per_v'] = float(result.blocked_force_per_volt)
     return {pattern: values for pattern, values in ((ALL_NODES, every),
@@ -147,7 +151,14 @@ def params_yaml(result: IdentifiedPlant, existing: str = '') -> str:
     if not isinstance(merged, dict):
         raise ValueError('the existing params file holds no mapping of node patterns')
     for pattern, values in identified_parameters(result).items():
-        merged.setdefault(pattern, {}).setdefault('ros__parameters', {}).update(values)
+        section = merged.get(pattern) or {}       # an empty section loads as None
+        if not isinstance(section, dict):
+            raise ValueError(f'its {pattern} section is no mapping')
+        parameters = section.get('ros__parameters') or {}
+        if not isinstance(parameters, dict):
+            raise ValueError(f'its {pattern} section holds no ros__parameters mapping')
+        parameters.update(values)
+        merged[pattern] = {**section, 'ros__parameters': parameters}
     head = ("# This unit's plant, identified by `gripper identify` (gripper_control."
             'identification, gripper_control.blocked_gain).\n')
     if math.isfinite(result.c1):

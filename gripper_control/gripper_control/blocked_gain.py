@@ -23,6 +23,11 @@ fingers already press: the "creep" is a voltage below any friction, the ramp sta
 the force stays put until the motor force passes the held force plus the friction, and the
 ramp ends once the force has risen ``rise_span_n`` above the held one, so neither the friction
 voltage nor G_b need be known beforehand.
+An object that slips out or is pulled away ends the run (``max_force_drop_n`` below the held
+force, or the fingers closing ``max_travel_m`` past where they touched): the ramp would
+otherwise close them onto the end stop. A fit whose slope is not a positive, well-determined
+line (an object that yields and sags under the ramp) is refused rather than handed to the
+force regulator.
 The force is the one the controller regulates (the gauges' holding force, averaged over
 ``mean_samples`` for the contact test), so G_b is in the regulator's own newtons.
 """
@@ -53,6 +58,9 @@ class BlockedGainPlan:
     min_samples: int = 50
     max_force_n: float = 40.0
     rise_span_n: float = math.inf       # the ramp also ends this far above the held force
+    max_travel_m: float = 3e-3          # closing further after contact: the object is lost
+    max_force_drop_n: float = 2.0       # the force this far below the held one: likewise
+    max_gain_stddev_fraction: float = 0.05   # a looser fit is no line (a yielding object)
 
     @classmethod
     def above_friction(cls, friction_voltage_v: float, approach_margin_v: float = 0.3,
@@ -114,6 +122,7 @@ class BlockedGainRun:
     _start_s: float | None = None
     _touched_s: float | None = None
     _held_n: float | None = None        # the force when the ramp began
+    _touched_m: float | None = None     # the opening at contact
     _recent_n: collections.deque = field(init=False)   # the last ``mean_samples`` forces
     _last_v: float = 0.0                # the voltage held up to this sample
 
@@ -141,8 +150,10 @@ class BlockedGainRun:
         return (f'blocked gain: ramping {self._last_v:.2f} V, {len(self.forces_n)} samples '
                 f'above the held {self._held_n:.1f} N')
 
-    def voltage(self, stamp_s: float, force_n: float) -> float | None:
-        """The voltage until the next sample, from this sample's holding force."""
+    def voltage(self, stamp_s: float, force_n: float, opening_m: float | None = None
+                ) -> float | None:
+        """The voltage until the next sample, from this sample's holding force (and opening,
+        for the lost-object check)."""
         if self.done:
             return None
         plan = self.plan
@@ -153,9 +164,14 @@ class BlockedGainRun:
             self._start_s = stamp_s
         self._recent_n.append(force_n)
         mean_n = math.fsum(self._recent_n) / len(self._recent_n)
+        lost = self._lost(mean_n, opening_m)
+        if lost:
+            self.aborted = lost
+            return None
         if self._touched_s is None:
             if len(self._recent_n) == plan.mean_samples and mean_n >= plan.contact_force_n:
-                self._touched_s = stamp_s
+                self._touched_s, self._touched_m = stamp_s, opening_m
+                self._last_v = plan.approach_voltage_v
             elif stamp_s - self._start_s > plan.max_approach_s:
                 self.aborted = (f'no contact within {plan.max_approach_s:g} s at '
                                 f'{plan.approach_voltage_v:.2f} V')
@@ -177,6 +193,19 @@ class BlockedGainRun:
         self._last_v = voltage
         return -voltage
 
+    def _lost(self, mean_n: float, opening_m: float | None) -> str | None:
+        """Why the object is gone (module docstring), or None; ``mean_n`` is the mean of the
+        last ``mean_samples`` forces."""
+        plan = self.plan
+        if self._held_n is not None and mean_n < self._held_n - plan.max_force_drop_n:
+            return (f'the force fell to {mean_n:.1f} N from the held {self._held_n:.1f} N: '
+                    'the object slipped or gave way')
+        if opening_m is not None and self._touched_m is not None and \
+                self._touched_m - opening_m > plan.max_travel_m:
+            return (f'the fingers closed {(self._touched_m - opening_m) * 1e3:.1f} mm past the '
+                    f'contact (limit {plan.max_travel_m * 1e3:g} mm): the object is lost')
+        return None
+
     def fit(self) -> BlockedGain:
         """F = G_b u - G_b U_c by least squares over the ramp's samples (module docstring);
         ValueError unless the ramp finished with ``min_samples`` of them."""
@@ -194,8 +223,13 @@ class BlockedGainRun:
                   0.99) if residual.any() else 0.0
         covariance = sigma2 * (1.0 + rho) / (1.0 - rho) * np.linalg.inv(design.T @ design)
         # U_c = -b / a: first-order propagation with the covariance of (a, b)
+        slope_sd = math.sqrt(covariance[0, 0])
+        if not (math.isfinite(slope) and slope > 0.0
+                and slope_sd <= self.plan.max_gain_stddev_fraction * slope):
+            raise ValueError(f'the force did not rise along a line with the voltage (slope '
+                             f'{slope:.3g} +/- {slope_sd:.2g} N/V): a rigid object is needed')
         grad = np.array([intercept / slope ** 2, -1.0 / slope])
-        return BlockedGain(Estimate(float(slope), math.sqrt(covariance[0, 0])),
+        return BlockedGain(Estimate(float(slope), slope_sd),
                            Estimate(float(-intercept / slope),
                                     math.sqrt(float(grad @ covariance @ grad))),
                            float(math.sqrt(np.mean(residual ** 2))), int(u.size))

@@ -371,14 +371,14 @@ class GripperController:
                               f'{then}')
 
     def identify_blocked(self, plan: BlockedGainPlan | None = None,
-                         max_held_n: float = 15.0) -> Reply:
+                         margin_n: float = 5.0) -> Reply:
         """Start the blocked force per volt's ramp (:mod:`gripper_control.blocked_gain`) on
         the object held now: a rigid one, since the ramp raises the force by
         ``plan.rise_span_n`` (20 N) and leaves it held. Refused in FAULT, before the first
         sample, while a move, an approach or the force loop runs (wait for HOLDING), without a
-        contact (the holding force below ``contact_force_threshold_n``) and above
-        ``max_held_n`` (the raised force would pass the plan's limit). Its record is
-        :attr:`blocked_identification`."""
+        contact (the holding force below ``contact_force_threshold_n``) and with more held
+        than the plan's limit (``max_force_n``) less the rise and ``margin_n`` (15 N at the
+        defaults). Its record is :attr:`blocked_identification`."""
         refused = self._refuse_in_fault()
         if refused:
             return refused
@@ -395,11 +395,12 @@ class GripperController:
             return Reply.refused(Refusal.NOT_IN_CONTACT, (
                 f'{force_n:.2f} N on the fingers (below {threshold_n:.2f} N): the blocked gain '
                 'is measured on a held rigid object; grasp one first (set_force 5)'))
+        max_held_n = plan.max_force_n - plan.rise_span_n - margin_n
         if force_n > max_held_n:
             return Reply.refused(Refusal.FORCE_OUT_OF_RANGE, (
                 f'{force_n:.2f} N held (above {max_held_n:.2f} N): the ramp raises it by '
-                f'{plan.rise_span_n:g} N, past the {plan.max_force_n:g} N limit; grasp more '
-                'lightly first'))
+                f'{plan.rise_span_n:g} N, within {margin_n:g} N of the {plan.max_force_n:g} N '
+                'limit (max_force_n); grasp more lightly first'))
         self.blocked_identification = BlockedGainRun(plan)
         sup.accept_blocked_identification(self.blocked_identification)
         return Reply.accepted(f'identifying the blocked force per volt on {force_n:.1f} N '
@@ -408,10 +409,14 @@ class GripperController:
 
     def use_model(self, model: PlantModel) -> Reply:
         """Control with ``model`` (identified c1, c2, G_b) from now on; only while IDLE, since
-        the laws are rebuilt (their state is that of the model they were built on)."""
+        the laws are rebuilt (their state is that of the model they were built on), and only
+        within :data:`PLAUSIBLE_FACTOR` of the description (:meth:`PlantModel.departure`)."""
         if self.supervisor.mode != Mode.IDLE:
             return Reply.refused(Refusal.BUSY, f'the controller is {self.supervisor.mode.name};'
                                  ' a model is changed only while IDLE')
+        departure = model.departure(PlantModel.from_description(self.description))
+        if departure:
+            return Reply.refused(Refusal.IMPLAUSIBLE_MODEL, f'not used: {departure}')
         self.model = model
         self.supervisor = self.supervisor.idle_with(model)
         self.observer = MotionObserver(model, self._observer_bandwidth)

@@ -157,7 +157,11 @@ class ControllerNode(Node):
             raise ParameterError(str(error)) from error
         self.sections = BeamSections.from_params(self.description.beam)
         self.nominal_model = PlantModel.from_description(self.description)
-        self.core = GripperController(self.description, config, model=self._unit_model())
+        model = self._unit_model()
+        departure = model.departure(self.nominal_model)
+        if departure:
+            raise ParameterError(f'the plant.* parameters: {departure}')
+        self.core = GripperController(self.description, config, model=model)
         self._latest: Measurement | None = None
         self._last_step_s: float | None = None
         self._last_state_s = 0.0

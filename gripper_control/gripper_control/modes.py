@@ -208,6 +208,7 @@ class Refusal(enum.StrEnum):
     BUSY = 'busy'                           # identify while a move or a grasp runs
     IN_CONTACT = 'in_contact'               # identify with a force on the fingers
     NOT_IN_CONTACT = 'not_in_contact'       # identify_blocked without a held object
+    IMPLAUSIBLE_MODEL = 'implausible_model'  # an identified model far from the description
     TOO_LITTLE_STROKE = 'too_little_stroke'  # identify without the stroke the plan needs
 
 

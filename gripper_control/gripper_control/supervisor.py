@@ -232,6 +232,7 @@ class Supervisor:
             raise TransitionError(f'a model is changed only while IDLE, not {self._mode.name}')
         other = Supervisor(model, self.stroke_min_m, self.config)
         other.detail, other._last = self.detail, self._last
+        other.regulator.learnt_lead_s = self.regulator.learnt_lead_s   # the loop's delay
         other.identification, other.blocked = self.identification, self.blocked
         return other
 
@@ -402,7 +403,7 @@ class Supervisor:
     def _blocked(self, e: Estimate) -> float:
         """The ramp on the held object; the force stays held at its end (self-locking)."""
         run = self.blocked
-        voltage = run.voltage(e.sample_time_s, e.force_n)
+        voltage = run.voltage(e.sample_time_s, e.force_n, e.opening_m)
         if voltage is None:
             self.stop(f'{run.detail}; holding {e.force_n:.1f} N with 0 V (open or set_force '
                       'to release)')

@@ -77,6 +77,10 @@ class Phase(enum.Enum):
     FINAL = 'final'     # drive (or 0 V): creep the rest of the way, only if short
 
 
+# An identified constant further than this factor from the description's is refused.
+PLAUSIBLE_FACTOR = 2.0
+
+
 @dataclass(frozen=True)
 class PlantModel:
     """The controller's model of the gripper: c1, c2 of eq. 2.16, the voltage limit U,
@@ -100,6 +104,17 @@ class PlantModel:
                    max_voltage_v=description.motor.max_voltage_v,
                    blocked_force_n_per_v=description.blocked_force_n_per_v,
                    reflected_mass_kg=description.reflected_mass_kg)
+
+    def departure(self, nominal: PlantModel, factor: float = PLAUSIBLE_FACTOR) -> str | None:
+        """Why this model (identified constants) is too far from ``nominal`` to control with -
+        c1, c2 or the blocked force per volt not finite and positive, or beyond ``factor``
+        of the description's either way (a failed fit, a typo in a params file) - or None."""
+        for name in ('c1_m_per_v_s2', 'c2_per_s', 'blocked_force_n_per_v'):
+            value, reference = getattr(self, name), getattr(nominal, name)
+            if not (math.isfinite(value) and reference / factor <= value <= reference * factor):
+                return (f'{name} {value:.4g} is not within {1 / factor:g}-{factor:g} x the '
+                        f"description's {reference:.4g}")
+        return None
 
     def free_speed_m_per_s(self, voltage_v: float | None = None) -> float:
         """Steady speed under a constant voltage, c1 u / c2 (8.86 mm/s at 24 V)."""

@@ -67,3 +67,34 @@ def test_the_runs_first_sample_with_a_nan_force_ends_it():
 def test_a_rise_span_inside_the_fits_start_is_refused():
     with pytest.raises(ValueError, match='rise span'):
         BlockedGainPlan(rise_span_n=1.0)
+
+
+def ramp_with(plan: BlockedGainPlan, force_of, opening_of=lambda t: 0.03, period_s=0.002):
+    """Feed the run synthetic samples: force_of(t) and opening_of(t) until it ends."""
+    run = BlockedGainRun(plan)
+    t = 0.0
+    while run.voltage(t, force_of(t), opening_of(t)) is not None:
+        t += period_s
+        assert t < 60.0
+    return run
+
+
+def test_a_force_that_does_not_follow_the_voltage_is_no_fit():
+    rng = __import__('numpy').random.default_rng(0)
+    # a yielding object: the force rises once past the held one, then sags, noisy
+    run = ramp_with(BlockedGainPlan.from_hold(),
+                    lambda t: 5.0 if t < 2.0 else 8.0 + rng.normal(0.0, 1.0))
+    assert run.finished and len(run.forces_n) >= run.plan.min_samples
+    with pytest.raises(ValueError, match='did not rise along a line'):
+        run.fit()
+
+
+def test_an_object_that_slips_out_ends_the_ramp():
+    run = ramp_with(BlockedGainPlan.from_hold(), lambda t: 5.0 if t < 1.5 else 1.0)
+    assert 'slipped' in run.aborted
+
+
+def test_fingers_closing_past_the_contact_end_the_ramp():
+    run = ramp_with(BlockedGainPlan.from_hold(), lambda t: 5.0,
+                    lambda t: 0.03 - max(t - 1.0, 0.0) * 2e-3)
+    assert 'object is lost' in run.aborted

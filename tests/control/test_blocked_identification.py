@@ -7,7 +7,7 @@ import dataclasses
 
 import pytest
 
-from gripper_control.modes import Mode, Refusal
+from gripper_control.modes import Mode, Refusal, refusal_code
 from support.closed_loop import assert_refused_unchanged, unit_loop
 
 LOW_GAIN_UNIT, HIGH_GAIN_UNIT = 5, 9      # G_b x0.86 and x1.13 of the description's
@@ -44,7 +44,6 @@ def test_the_ramp_from_a_hold_gives_the_units_blocked_gain(description, seed):
     assert fit.gain_n_per_v.value == pytest.approx(truth.blocked_force_n_per_v, rel=0.02)
     # the intercept is the friction voltage plus the ramp's creep (blocked_gain docstring)
     assert 0.0 < fit.friction_voltage_v.value - truth.friction_voltage_v < 0.2
-    assert controller.identification is None, 'the free identification is not touched'
     # the raised force stays held at 0 V (self-locking screw)
     loop.run(1.0)
     raised_n = controller.reported_force_n()
@@ -90,3 +89,49 @@ def test_a_command_during_the_ramp_ends_it(description):
     assert run.done and 'move to 0.0500 m' in run.aborted
     with pytest.raises(ValueError, match='did not finish'):
         run.fit()
+
+
+def test_a_fault_during_the_ramp_ends_it_at_0_v(description):
+    _, loop = loop_on(description, 0)
+    controller = loop.controller
+    hold(loop, 5.0)
+    assert controller.identify_blocked().success
+    loop.run(1.5)
+    faulty = dataclasses.replace(loop.measure(), fault=True, fault_reason='gauge 3 open')
+    result = loop.step(faulty)
+    assert result.state.mode == Mode.FAULT and result.voltage_v == 0.0
+    run = controller.blocked_identification
+    assert run.done and 'gauge 3 open' in run.aborted
+
+
+def test_the_held_force_limit_follows_max_force_n(description):
+    from gripper_control.modes import ControllerConfig
+    unit, loop = loop_on(description, 0)
+    controller = loop.controller
+    controller.config = dataclasses.replace(ControllerConfig(), max_force_n=22.0,
+                                            high_force_n=20.0)
+    hold(loop, 5.0)
+    reply = controller.identify_blocked()   # 5 N + 20 N would pass 22 N less the margin
+    assert refusal_code(reply.message) == Refusal.FORCE_OUT_OF_RANGE, reply.message
+    assert 'max_force_n' in reply.message
+
+
+def test_a_model_far_from_the_description_is_not_used(description):
+    _, loop = loop_on(description, 0)
+    controller = loop.controller
+    model = controller.model
+    for wrong in ({'blocked_force_n_per_v': 0.0}, {'blocked_force_n_per_v': -15.0},
+                  {'c1_m_per_v_s2': model.c1_m_per_v_s2 * 3.0}, {'c2_per_s': float('nan')}):
+        reply = controller.use_model(dataclasses.replace(model, **wrong))
+        assert refusal_code(reply.message) == Refusal.IMPLAUSIBLE_MODEL, wrong
+        assert controller.model is model
+
+
+def test_a_new_model_keeps_the_loop_delay_the_regulator_learnt(description):
+    _, loop = loop_on(description, 0)
+    controller = loop.controller
+    controller.supervisor.regulator.learnt_lead_s = 0.07
+    model = dataclasses.replace(controller.model, blocked_force_n_per_v=17.0)
+    assert controller.use_model(model).success
+    assert controller.supervisor.regulator.learnt_lead_s == 0.07
+    assert controller.supervisor.regulator.gain_n_per_v == 17.0

@@ -36,8 +36,12 @@ def test_a_free_result_writes_c1_c2_and_the_checked_line():
                                             'plant.c2_per_s': 11.2}
     assert parameters(text, ALL_NODES) == {'potentiometer.metres_per_count': 7.1e-5,
                                            'potentiometer.offset_m': 3.7e-3}
-    unchecked = yaml.safe_load(params_yaml(free_result(potentiometer_checked=False)))
-    assert ALL_NODES not in unchecked, 'an unchecked line is not written'
+    # unchecked: c1 is per metre of the line the suite read with, which goes with it
+    unchecked = params_yaml(free_result(potentiometer_checked=False,
+                                        nominal_metres_per_count=6.9e-5,
+                                        nominal_potentiometer_offset=3.8e-3), text)
+    assert parameters(unchecked, ALL_NODES) == {'potentiometer.metres_per_count': 6.9e-5,
+                                                'potentiometer.offset_m': 3.8e-3}
 
 
 def test_a_blocked_result_adds_to_a_free_one_and_back():
@@ -54,6 +58,14 @@ def test_a_blocked_result_adds_to_a_free_one_and_back():
     assert only == {CONTROLLER: {'ros__parameters': {'plant.blocked_force_n_per_v': 15.6}}}
 
 
-def test_an_existing_file_that_is_no_params_file_is_refused():
-    with pytest.raises(ValueError, match='no mapping'):
-        params_yaml(blocked_result(), '- a\n- list\n')
+@pytest.mark.parametrize('existing', ['- a\n- list\n', f'{CONTROLLER}: 3\n',
+                                      f'{CONTROLLER}:\n  ros__parameters: [1, 2]\n'])
+def test_an_existing_file_that_is_no_params_file_is_refused(existing):
+    with pytest.raises(ValueError, match='no .*mapping'):
+        params_yaml(blocked_result(), existing)
+
+
+def test_empty_sections_of_an_existing_file_are_filled():
+    for existing in (f'{CONTROLLER}:\n', f'{CONTROLLER}:\n  ros__parameters:\n'):
+        text = params_yaml(blocked_result(), existing)
+        assert parameters(text, CONTROLLER) == {'plant.blocked_force_n_per_v': 15.6}
