@@ -173,6 +173,7 @@ class IdentificationEndpoint:
             message = copy.deepcopy(self._last)
             message.header.stamp = self.node.get_clock().now().to_msg()
         message.blocked, message.blocked_applied = True, False
+        message.nominal_blocked_force_per_volt = self.node.nominal_model.blocked_force_n_per_v
         message.blocked_samples = len(run.forces_n)
         try:
             fit = run.fit()
