@@ -9,8 +9,9 @@ fit is put in the stops' line (IdentifiedPlant.through). The result goes out on
 ``identified_plant``
 (gripper_msgs/IdentifiedPlant, reliable, transient local, so the last one waits for late
 subscribers). If ``identification_apply`` is set (the default), it is also put to work
-(:meth:`GripperController.use_model`) while the controller is still IDLE. A stopped
-excitation, or a record the fit refuses, is published with success false and the reason.
+(:meth:`GripperController.use_model`, which takes a model only while IDLE and says why
+not). A stopped excitation, or a record the fit refuses, is published with success false and
+the reason.
 
 ``identify_blocked`` (std_srvs/Trigger) starts the blocked force per volt's ramp on the object
 held now (:meth:`GripperController.identify_blocked`, :mod:`gripper_control.blocked_gain`);
@@ -31,7 +32,6 @@ import math
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
-from gripper_control.modes import Mode
 from gripper_msgs.msg import IdentifiedPlant
 
 RESULT_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
@@ -149,16 +149,13 @@ class IdentificationEndpoint:
         fill_sweep(message, fit.sweep)
         if fit.potentiometer is not None:
             fill_potentiometer(message, fit.potentiometer)
-        if self.apply and core.supervisor.mode == Mode.IDLE:
+        if self.apply:
             reply = core.use_model(fit.model(core.model, core.description.potentiometer))
             message.applied = reply.success
             message.message = f'identified; {reply.message}'
             if reply.success and message.potentiometer_checked:
                 message.message += (' (c1 per metre of the description\'s potentiometer line '
                                     'until the checked line is loaded)')
-        elif self.apply:
-            message.message = (f'identified; not applied: the controller is '
-                               f'{core.supervisor.mode.name} (identify again from IDLE)')
         self._publish(message)
 
     def _poll_blocked(self) -> None:
@@ -190,14 +187,11 @@ class IdentificationEndpoint:
             setattr(message, f'{field}_stddev', estimate.stddev)
         message.blocked_residual_rms, message.success = fit.residual_rms_n, True
         text = f'blocked force per volt identified: {fit.gain_n_per_v.value:.3f} N/V'
-        if self.apply and core.supervisor.mode == Mode.IDLE:
+        if self.apply:
             reply = core.use_model(dataclasses.replace(
                 core.model, blocked_force_n_per_v=fit.gain_n_per_v.value))
             message.blocked_applied = reply.success
             text += '; the force regulator uses it' if reply.success else f'; {reply.message}'
-        elif self.apply:
-            text += (f'; not applied: the controller is {core.supervisor.mode.name} '
-                     '(identify_blocked again and leave it IDLE)')
         message.message = message.blocked_message = text
         self._publish(message)
 
