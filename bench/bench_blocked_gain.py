@@ -32,14 +32,12 @@ import dataclasses
 from common import REPO  # noqa: F401 (puts tests/ on sys.path, for support.blocked_run)
 
 from gripper_control.blocked_gain import BlockedGainPlan, BlockedGainRun
-from gripper_control.controller import GripperController
 from gripper_control.modes import Mode
 from gripper_control.time_optimal import PlantModel
 from gripper_description.description import GripperDescription
-from gripper_sim.scenario import load_scenario
-from gripper_sim.simulator import Simulator
-from gripper_sim.units import PlantUnit
-from support.blocked_run import PERIOD_S, run_on, unit_with_torque
+from gripper_sim.units import PlantUnit, scaled
+from support import closed_loop
+from support.blocked_run import PERIOD_S, run_on
 from support.closed_loop import ClosedLoop
 
 CASES = ((0.85, 20.0), (1.0, 10.0), (1.15, 5.0))   # torque constant scale, friction N
@@ -48,18 +46,11 @@ GRASP_FORCES_N = (5.0, 10.0, 25.0)
 START_M, WIDTH_M = 0.036, 0.03
 
 
-def unit_loop(description, unit: PlantUnit, seed: int, model: PlantModel,
-              line=None) -> ClosedLoop:
-    """The unit before the centred object under a controller on ``model``, the driver reading
-    the potentiometer through ``line`` (default the description's)."""
-    sim = Simulator(unit.description, dataclasses.replace(load_scenario('centred'),
-                                                          initial_opening_m=START_M),
-                    seed=seed, plant_config=unit.plant)
-    suite = description if line is None else dataclasses.replace(description, potentiometer=line)
-    loop = ClosedLoop(sim, GripperController(suite, model=model), record=False,
-                      description=suite)
-    loop.run(0.5)
-    return loop
+def unit_loop(description, seed: int, model: PlantModel, line=None) -> ClosedLoop:
+    """Unit ``seed`` before the centred object under a controller on ``model``, the driver
+    reading the potentiometer through ``line`` (default the description's)."""
+    return closed_loop.unit_loop(description, seed, START_M, 'centred', model=model,
+                                 line=line)[1]
 
 
 def grasp(loop: ClosedLoop, force_n: float) -> tuple[float, float, float]:
@@ -80,7 +71,7 @@ def ramp_alone(description) -> None:
     worst_fit, worst_nominal = 0.0, 0.0
     print(f'description G_b {nominal:.3f} N/V')
     for scale, friction_n in CASES:
-        unit = unit_with_torque(description, scale)
+        unit = scaled(description, scale, scale, scale)   # the torque constant alone
         true_gain = unit.blocked_force_n_per_v
         true_friction_v = friction_n / true_gain
         for seed in SEEDS:
@@ -113,7 +104,7 @@ def on_units(description, units: int) -> None:
         truth = unit.truth()
         true_model = dataclasses.replace(nominal_model, c1_m_per_v_s2=truth.c1_m_per_v_s2,
                                          c2_per_s=truth.c2_per_s)
-        loop = unit_loop(description, unit, seed, true_model, truth.potentiometer)
+        loop = unit_loop(description, seed, true_model, truth.potentiometer)
         grasp(loop, 5.0)
         controller = loop.controller
         assert controller.identify_blocked().success
@@ -137,7 +128,7 @@ def on_units(description, units: int) -> None:
             line = None if name == 'as shipped' else truth.potentiometer
             cells = []
             for force_n in GRASP_FORCES_N:
-                took_s, held_n, peak_n = grasp(unit_loop(description, unit, seed, model, line),
+                took_s, held_n, peak_n = grasp(unit_loop(description, seed, model, line),
                                                force_n)
                 times[name].append(took_s)
                 peaks[name] = max(peaks[name], peak_n / force_n)

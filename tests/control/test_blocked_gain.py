@@ -7,12 +7,13 @@ import math
 import pytest
 
 from gripper_control.blocked_gain import BlockedGainPlan, BlockedGainRun
-from support.blocked_run import run_on, unit_with_torque
+from gripper_sim.units import scaled
+from support.blocked_run import run_on
 
 
 @pytest.mark.parametrize('scale, friction_n', [(1.0, 10.0), (1.15, 5.0), (0.85, 20.0)])
 def test_the_ramp_gives_the_motors_blocked_gain(description, scale, friction_n):
-    unit = unit_with_torque(description, scale)
+    unit = scaled(description, scale, scale, scale)   # the torque constant alone
     true_gain = unit.blocked_force_n_per_v
     true_friction_v = friction_n / true_gain
     # the free identification's friction voltage starts the plan (here the truth, 10 % off)

@@ -1,7 +1,8 @@
 """Run :class:`gripper_control.blocked_gain.BlockedGainRun` on a simulated motor (tests, bench).
 
-The simulator runs a description whose motor torque constant differs from the suite's (so its
-blocked force per volt, eq. 2.15 at s = 0, does) with its own Coulomb friction; the run reads
+The simulator runs a description whose motor torque constant differs from the suite's
+(``gripper_sim.units.scaled(description, s, s, s)``: its blocked force per volt, eq. 2.15 at
+s = 0, c1 and c2 scaled with it) with its own Coulomb friction; the run reads
 the holding force as the controller does: the gauges through the driver's calibration and
 eq. 4.45 on the suite's description.
 """
@@ -17,13 +18,6 @@ from gripper_sim.scenario import load_scenario
 from gripper_sim.simulator import Simulator
 
 PERIOD_S = 0.002
-
-
-def unit_with_torque(description, scale: float):
-    """``description`` with the motor's torque constant scaled (G_b and c1 with it)."""
-    motor = dataclasses.replace(description.motor, torque_constant_nm_per_a=description.motor
-                                .torque_constant_nm_per_a * scale)
-    return dataclasses.replace(description, motor=motor)
 
 
 def run_on(description, unit, friction_n: float, run, *, scenario: str = 'centred',

@@ -229,9 +229,10 @@ def closing_move(simulator, controller, distance_m: float, duration_s: float, *,
 
 
 def unit_loop(description: GripperDescription, seed: int = 0, opening_m: float = 0.04,
-              scenario: str = 'none'):
+              scenario: str = 'none', *, model=None, line=None):
     """Drawn unit ``seed`` of gripper_sim.units at ``opening_m`` in ``scenario``, under a
-    controller on ``description`` (the driver reads the unit through its nominal line, as
+    controller on ``description`` (and ``model``, a PlantModel; default the description's),
+    the driver reading the unit through ``line`` (default the description's nominal line, as
     the suite does), run for 0.5 s: (unit, loop)."""
     import dataclasses
 
@@ -242,8 +243,9 @@ def unit_loop(description: GripperDescription, seed: int = 0, opening_m: float =
     sim = Simulator(unit.description, dataclasses.replace(load_scenario(scenario),
                                                           initial_opening_m=opening_m),
                     seed=seed, plant_config=unit.plant)
-    loop = ClosedLoop(sim, GripperController(description), record=False,
-                      description=description)
+    suite = description if line is None else dataclasses.replace(description, potentiometer=line)
+    loop = ClosedLoop(sim, GripperController(suite, model=model), record=False,
+                      description=suite)
     loop.run(0.5)
     return unit, loop
 
