@@ -101,9 +101,11 @@ class SuiteClient:
         subscription = self.node.create_subscription(message_type, self.name(relative),
                                                      box.append, qos)
         deadline = time.monotonic() + timeout_s
-        while not enough(box) and time.monotonic() < deadline:
-            rclpy.spin_once(self.node, timeout_sec=0.05)
-        self.node.destroy_subscription(subscription)
+        try:
+            while not enough(box) and time.monotonic() < deadline:
+                rclpy.spin_once(self.node, timeout_sec=0.05)
+        finally:
+            self.node.destroy_subscription(subscription)
         return box
 
     def latest(self, message_type, relative: str, qos, timeout_s: float):

@@ -12,6 +12,9 @@ With ``--blocked`` it calls ``identify_blocked`` instead (the fingers hold a rig
 prints the blocked force per volt (eq. 2.15 at s = 0) beside the description's; the params file
 then holds it (``plant.blocked_force_n_per_v``) and whatever the free identification gave, since
 each result on ``identified_plant`` carries the other kind's last one.
+
+Ctrl-C (or SIGTERM) while it waits calls ``stop``: the fingers stop where they are and nothing
+is fitted or written.
 """
 from __future__ import annotations
 
@@ -29,20 +32,27 @@ EXIT_REFUSED = 1
 
 
 def identify(client, wait_s: float, blocked: bool = False) -> IdentifiedPlant | str:
-    """The result of one identification (``blocked``: identify_blocked), or the refusal's
-    text."""
+    """The result of one identification (``blocked``: identify_blocked), or why there is none
+    (a refusal, no result in ``wait_s``, or an interrupt: then ``stop`` is called, since the
+    request may have been taken even if its reply was not read)."""
     asked_s = client.node.get_clock().now().nanoseconds * 1e-9
-    ok, text = client.trigger('identify_blocked' if blocked else 'identify')
-    if not ok:
-        return text
-    print(text, flush=True)
 
     def ours(message: IdentifiedPlant) -> bool:
         return header_stamp_s(message) > asked_s and message.blocked == blocked
 
-    # transient local: a result published before this subscription still arrives
-    results = client.collect(IdentifiedPlant, 'identified_plant', RESULT_QOS, wait_s,
-                             enough=lambda box: any(ours(m) for m in box))
+    try:
+        ok, text = client.trigger('identify_blocked' if blocked else 'identify')
+        if not ok:
+            return text if text.startswith('refused') else f'refused: {text}'
+        print(text, flush=True)
+        # transient local: a result published before this subscription still arrives
+        results = client.collect(IdentifiedPlant, 'identified_plant', RESULT_QOS, wait_s,
+                                 enough=lambda box: any(ours(m) for m in box))
+    except KeyboardInterrupt:
+        stopped, reply = client.trigger('stop')
+        if stopped:
+            return f'interrupted: {reply}; nothing fitted'
+        return f'interrupted, but stop was refused ({reply}): the excitation may still run'
     mine = [m for m in results if ours(m)]
     return mine[-1] if mine else f'no result on identified_plant within {wait_s:g} s'
 
@@ -170,8 +180,7 @@ def params_yaml(result: IdentifiedPlant, existing: str = '') -> str:
 def run_identify(client, out: str | None, wait_s: float, blocked: bool = False) -> int:
     result = identify(client, wait_s, blocked)
     if isinstance(result, str):
-        print(result if result.startswith('refused') else f'refused: {result}',
-              file=sys.stderr)
+        print(result, file=sys.stderr)
         return EXIT_REFUSED
     print(describe(result))
     if not result.success:

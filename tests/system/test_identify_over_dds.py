@@ -5,11 +5,12 @@ fingers free at 4 cm) behind the pty, with the serial driver, the estimator and 
 processes on the description's nominal constants. `gripper identify --out FILE` runs the
 excitation and the end-stop check, prints the fit and writes the params file; the suite started
 again with that file reads this unit's openings through its checked potentiometer line. The
-test alone knows the unit's truth.
+test alone knows the unit's truth. Ctrl-C on the command stops the excitation where it is.
 """
 from __future__ import annotations
 
 import re
+import signal
 import subprocess
 
 import pytest
@@ -18,7 +19,7 @@ from rcl_interfaces.srv import GetParameters
 from gripper_description.description import GripperDescription
 from gripper_msgs.msg import GripperState, SensorReadings
 from gripper_sim.units import PlantUnit
-from support.processes import executable
+from support.processes import executable, wait_until
 from support.reliability import Gripper, start_serial_suite, watched_serial_suite
 
 pytestmark = pytest.mark.system
@@ -84,3 +85,27 @@ def test_identify_finds_the_units_constants_and_writes_them(ros, launch, safety_
     assert [v.double_value for v in reply.values] == pytest.approx([c1, metres_per_count])
     checked_error_m = _reading_error_m(ros, device)
     assert abs(checked_error_m) < STILL_OPENING_ERROR_M, (nominal_error_m, checked_error_m)
+
+
+def test_ctrl_c_on_identify_stops_the_excitation(ros, launch, safety_monitor, tmp_path):
+    device, _, gripper = watched_serial_suite(
+        ros, launch, safety_monitor, '--scenario', 'none', '--initial-opening', '0.04',
+        '--plant-unit', str(UNIT))
+    out = tmp_path / 'unit.yaml'
+    command = subprocess.Popen([executable('gripper'), '--namespace', '/', 'identify', '--out',
+                                str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True)
+    try:
+        gripper.wait_mode(GripperState.IDENTIFYING, timeout_s=20.0)
+        wait_until(lambda: device.status()['voltage_v'] != 0.0, 5.0, 'the excitation driving')
+        command.send_signal(signal.SIGINT)
+        stdout, stderr = command.communicate(timeout=20)
+    finally:
+        command.kill()
+    assert command.returncode == 1, stdout + stderr
+    assert 'interrupted' in stderr and 'nothing fitted' in stderr, stdout + stderr
+    assert not out.exists(), 'an interrupted identification writes no file'
+    gripper.wait_mode(GripperState.IDLE, timeout_s=5.0)
+    wait_until(lambda: device.status()['voltage_v'] == 0.0, 3.0, 'the device at 0 V')
+    opening_m = device.status()['opening_m']
+    assert abs(opening_m - 0.04) < 0.01, 'stopped in the swing, not at an end stop'
