@@ -29,6 +29,8 @@ from gripper_control.identification_endpoint import RESULT_QOS
 from gripper_msgs.msg import IdentifiedPlant
 
 EXIT_REFUSED = 1
+# friction and backlash: the report's model (eq. 3.17, SPEC §3) has neither, no nominal value
+NOT_DESCRIBED = '(the description has none: eq. 3.17 is linear)'
 
 
 def identify(client, wait_s: float, blocked: bool = False) -> IdentifiedPlant | str:
@@ -68,9 +70,10 @@ def _row(name, value, stddev, unit, nominal=None, scale=1.0, digits=4) -> str:
 def _constants(result: IdentifiedPlant) -> list[str]:
     return [_row('c1', result.c1, result.c1_stddev, 'mm/(V s^2)', result.nominal_c1, 1e3),
             _row('c2', result.c2, result.c2_stddev, '1/s', result.nominal_c2),
-            _row('friction', result.friction_voltage, result.friction_voltage_stddev, 'V'),
-            _row('backlash', result.backlash, result.backlash_stddev, 'um', scale=1e6,
-                digits=3)]
+            _row('friction', result.friction_voltage, result.friction_voltage_stddev,
+                 f'V   {NOT_DESCRIBED}'),
+            _row('backlash', result.backlash, result.backlash_stddev, f'um   {NOT_DESCRIBED}',
+                 scale=1e6, digits=3)]
 
 
 def _sweep(result: IdentifiedPlant) -> list[str]:
