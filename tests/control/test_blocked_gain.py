@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from gripper_control.blocked_gain import BlockedGainPlan, BlockedGainRun
@@ -81,7 +82,7 @@ def ramp_with(plan: BlockedGainPlan, force_of, opening_of=lambda t: 0.03, period
 
 
 def test_a_force_that_does_not_follow_the_voltage_is_no_fit():
-    rng = __import__('numpy').random.default_rng(0)
+    rng = np.random.default_rng(0)
     # a yielding object: the force rises once past the held one, then sags, noisy
     run = ramp_with(BlockedGainPlan.from_hold(),
                     lambda t: 5.0 if t < 2.0 else 8.0 + rng.normal(0.0, 1.0))

@@ -7,7 +7,7 @@ import dataclasses
 
 import pytest
 
-from gripper_control.modes import Mode, Refusal, refusal_code
+from gripper_control.modes import ControllerConfig, Mode, Refusal, refusal_code
 from support.closed_loop import assert_refused_unchanged, unit_loop
 
 LOW_GAIN_UNIT, HIGH_GAIN_UNIT = 5, 9      # G_b x0.86 and x1.13 of the description's
@@ -105,8 +105,7 @@ def test_a_fault_during_the_ramp_ends_it_at_0_v(description):
 
 
 def test_the_held_force_limit_follows_max_force_n(description):
-    from gripper_control.modes import ControllerConfig
-    unit, loop = loop_on(description, 0)
+    _, loop = loop_on(description, 0)
     controller = loop.controller
     controller.config = dataclasses.replace(ControllerConfig(), max_force_n=22.0,
                                             high_force_n=20.0)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import collections
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -28,10 +28,13 @@ from gripper_control.controller import (
     StepResult,
     measurement_from_sample,
 )
-from gripper_control.modes import Mode
+from gripper_control.modes import Mode, refusal_code
 from gripper_description.description import GripperDescription
 from gripper_driver.calibration import Calibration, RateEstimator
 from gripper_estimation.beam import BeamSections
+from gripper_sim.scenario import load_scenario
+from gripper_sim.simulator import Simulator
+from gripper_sim.units import PlantUnit
 
 
 @dataclass
@@ -234,16 +237,11 @@ def unit_loop(description: GripperDescription, seed: int = 0, opening_m: float =
     controller on ``description`` (and ``model``, a PlantModel; default the description's),
     the driver reading the unit through ``line`` (default the description's nominal line, as
     the suite does), run for 0.5 s: (unit, loop)."""
-    import dataclasses
-
-    from gripper_sim.scenario import load_scenario
-    from gripper_sim.simulator import Simulator
-    from gripper_sim.units import PlantUnit
     unit = PlantUnit.draw(description, seed)
-    sim = Simulator(unit.description, dataclasses.replace(load_scenario(scenario),
-                                                          initial_opening_m=opening_m),
+    sim = Simulator(unit.description,
+                    replace(load_scenario(scenario), initial_opening_m=opening_m),
                     seed=seed, plant_config=unit.plant)
-    suite = description if line is None else dataclasses.replace(description, potentiometer=line)
+    suite = description if line is None else replace(description, potentiometer=line)
     loop = ClosedLoop(sim, GripperController(suite, model=model), record=False,
                       description=suite)
     loop.run(0.5)
@@ -253,7 +251,6 @@ def unit_loop(description: GripperDescription, seed: int = 0, opening_m: float =
 def assert_refused_unchanged(loop: ClosedLoop, start, code, record) -> None:
     """``start()`` is refused with ``code``; the next step's mode is the one before and
     ``record()`` (the run it would have started) is still None."""
-    from gripper_control.modes import refusal_code
     before = loop.last.state.mode
     reply = start()
     assert not reply.success and refusal_code(reply.message) == code, reply.message
