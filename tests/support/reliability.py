@@ -91,7 +91,7 @@ class DiagnosticsWatch:
              what: str = '') -> dict[str, str]:
         """The key/values (plus ``_message`` and ``_level``) of a status named ``...suffix``
         that satisfies ``predicate``, received from now on or already."""
-        def values_of(message):
+        def values_of(message, predicate=predicate):
             status = self._status(message, suffix)
             if status is None:
                 return None
@@ -99,8 +99,14 @@ class DiagnosticsWatch:
             values.update(_message=status.message, _level=int.from_bytes(status.level, 'little')
                           if isinstance(status.level, bytes) else int(status.level))
             return values if predicate(values) else None
-        message = self.collector.wait_for(lambda m: values_of(m) is not None, timeout_s,
-                                          what or f'diagnostics of {suffix}')
+        try:
+            message = self.collector.wait_for(lambda m: values_of(m) is not None, timeout_s,
+                                              what or f'diagnostics of {suffix}')
+        except TimeoutError as error:
+            seen = [values_of(m, lambda values: True) for m in self.collector.snapshot()]
+            seen = [values for values in seen if values is not None]
+            raise TimeoutError(f'{error}; the last status of {suffix}: '
+                               f'{seen[-1] if seen else "none"}') from None
         return values_of(message)
 
     def fresh(self, suffix: str, predicate=lambda values: True, timeout_s: float = 8.0,
